@@ -1,0 +1,46 @@
+# Pulmo: one command per job. `make demo` and `make test` install and build what they need.
+#   make deps        install the Debian packages that are missing (as root, or with sudo)
+#   make build       configure and build (Release) into build/
+#   make test        ctest labels unit, golden, mpi, e2e (under 30 minutes on 2 cores)
+#   make validate    ctest label validation: the long verification runs, each prints its figure
+#   make bench       benchmarks, report in tests/bench/report.md
+#   make demo        the whole pipeline on the synthetic patient-a, demo resolution
+#   make golden-update STAGE=surface CASE=tube   the only writer of golden expected files
+BUILD ?= build
+JOBS ?= 2
+CTEST_JOBS ?= 2
+export OMPI_ALLOW_RUN_AS_ROOT = 1
+export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM = 1
+export OMPI_MCA_rmaps_base_oversubscribe = 1
+
+.PHONY: deps build test validate bench demo golden-update clean configure
+
+deps:
+	@bash pipeline/install-deps.sh
+
+$(BUILD)/CMakeCache.txt:
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+
+configure: $(BUILD)/CMakeCache.txt
+
+build: deps configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && ctest -L 'unit|golden|mpi|e2e' -j $(CTEST_JOBS) --output-on-failure
+
+validate: build
+	cd $(BUILD) && ctest -L validation --output-on-failure -V
+
+bench: build
+	bash tests/bench/run-bench.sh $(BUILD)
+
+demo: build
+	bash pipeline/demo.sh $(BUILD)
+
+golden-update: build
+	@test -n "$(STAGE)" -a -n "$(CASE)" || { echo "usage: make golden-update STAGE=<stage> CASE=<case>"; exit 1; }
+	bash tests/golden/run-golden.sh update $(STAGE) $(CURDIR)/tests/golden/$(STAGE)/$(CASE) $(CURDIR)/$(BUILD)/bin $(CURDIR)/$(BUILD)/golden-out/$(STAGE)/$(CASE)
+
+clean:
+	rm -rf $(BUILD)
