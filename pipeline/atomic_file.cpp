@@ -26,7 +26,9 @@ AtomicFile::AtomicFile(std::string final_path) : final_(std::move(final_path)) {
   if (!fs::is_directory(dir))
     throw InputError(fmt::format("output folder '{}' does not exist", dir.string()));
   // Hidden, same folder (rename is atomic only within one file system), unique per process.
-  temp_ = (dir / fmt::format(".{}.tmp.{}.{}", p.filename().string(), ::getpid(), g_counter++)).string();
+  // The extension is kept last: some writers (PLY) check it.
+  temp_ = (dir / fmt::format(".{}.tmp.{}.{}{}", p.filename().string(), ::getpid(), g_counter++,
+                             p.extension().string())).string();
 }
 
 AtomicFile::AtomicFile(AtomicFile&& o) noexcept

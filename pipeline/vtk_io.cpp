@@ -13,6 +13,7 @@
 #include <vtkDataArray.h>
 #include <vtkFieldData.h>
 #include <vtkIntArray.h>
+#include <vtkLogger.h>
 #include <vtkOBJReader.h>
 #include <vtkOutputWindow.h>
 #include <vtkPLYReader.h>
@@ -105,6 +106,8 @@ void silence_vtk_output() {
   if (!g_window) {
     g_window = vtkSmartPointer<CapturingOutputWindow>::New();
     vtkOutputWindow::SetInstance(g_window);
+    // VTK 9 also logs every error to stderr through vtkLogger, beside the window.
+    vtkLogger::SetStderrVerbosity(vtkLogger::VERBOSITY_OFF);
   }
 }
 
