@@ -15,6 +15,7 @@
 #include <vtkIntArray.h>
 #include <vtkLogger.h>
 #include <vtkOBJReader.h>
+#include <vtkOBJWriter.h>
 #include <vtkOutputWindow.h>
 #include <vtkPLYReader.h>
 #include <vtkPLYWriter.h>
@@ -190,8 +191,13 @@ void write_surface(vtkPolyData* surface, const std::string& path) {
     w->SetInputData(surface);
     w->SetFileName(out.temp_path().c_str());
     ok = w->Write() == 1;
+  } else if (ext == ".obj") {
+    auto w = vtkSmartPointer<vtkOBJWriter>::New();
+    w->SetInputData(surface);
+    w->SetFileName(out.temp_path().c_str());
+    ok = w->Write() == 1;
   } else {
-    throw InputError(fmt::format("cannot write surface '{}': unknown format '{}' (use .vtp, .stl or .ply)",
+    throw InputError(fmt::format("cannot write surface '{}': unknown format '{}' (use .vtp, .stl, .ply or .obj)",
                                  path, ext));
   }
   if (!ok) throw InputError(fmt::format("cannot write '{}'{}", path, vtk_reason()));

@@ -53,13 +53,13 @@ std::string error_of(const std::function<void()>& f) {
 TEST(VtkIo, EveryFormatRoundTrips) {
   pulmo::silence_vtk_output();
   auto cube = cube_mm();
-  for (const std::string ext : {".vtp", ".stl", ".ply"}) {
+  for (const std::string ext : {".vtp", ".stl", ".ply", ".obj"}) {
     const std::string path = (dir() / ("cube" + ext)).string();
     pulmo::write_surface(cube, path);
     auto back = pulmo::read_surface(path);
     EXPECT_EQ(back->GetNumberOfPolys(), 12) << ext;
   }
-  // .obj is a reader-only format: write a tiny one by hand.
+  // An .obj as other tools write it.
   const std::string obj = (dir() / "tri.obj").string();
   std::ofstream(obj) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
   EXPECT_EQ(pulmo::read_surface(obj)->GetNumberOfPolys(), 1);
