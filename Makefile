@@ -6,6 +6,9 @@
 #   make bench       benchmarks, report in tests/bench/report.md
 #   make demo        the whole pipeline on the synthetic patient-a, demo resolution
 #   make golden-update STAGE=surface CASE=tube   the only writer of golden expected files
+#   make patient CASE=DIR [RES=demo|thesis] [NP=2]   a case through every stage, into runs/<case>/<RES>/
+#   make <stage> CASE=DIR [RES=...]                   one stage (and what it needs): circulation,
+#        surface, tetmesh, tet2hex, valve-place, valve-open, fsi, post
 BUILD ?= build
 JOBS ?= 2
 CTEST_JOBS ?= 2
@@ -14,6 +17,11 @@ export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM = 1
 export OMPI_MCA_rmaps_base_oversubscribe = 1
 
 .PHONY: deps build test validate bench demo golden-update clean configure
+STAGE_TARGETS := patient circulation surface tetmesh tet2hex valve-place valve-open fsi post
+.PHONY: $(STAGE_TARGETS)
+CASE ?= data/cases/patient-a
+RES ?= demo
+NP ?= 2
 
 deps:
 	@bash pipeline/install-deps.sh
@@ -41,6 +49,9 @@ demo: build
 golden-update: build
 	@test -n "$(STAGE)" -a -n "$(CASE)" || { echo "usage: make golden-update STAGE=<stage> CASE=<case>"; exit 1; }
 	bash tests/golden/run-golden.sh update $(STAGE) $(CURDIR)/tests/golden/$(STAGE)/$(CASE) $(CURDIR)/$(BUILD)/bin $(CURDIR)/$(BUILD)/golden-out/$(STAGE)/$(CASE)
+
+$(STAGE_TARGETS): build
+	$(MAKE) --no-print-directory -f pipeline/stages.mk BUILD=$(BUILD) CASE=$(CASE) RES=$(RES) NP=$(NP) $@
 
 clean:
 	rm -rf $(BUILD)
