@@ -1,0 +1,138 @@
+#include "solver/fsi/valve/valve_dynamics.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+
+#include "pipeline/errors.hpp"
+
+namespace pulmo::fsi::valve {
+namespace {
+
+// |M| below this fraction of int |rho_Gamma| |g| delta counts as a vanishing mass: the
+// opening field is (nearly) tangent to the leaflets and F / M would be meaningless.
+constexpr double vanishing_mass_fraction = 1e-3;
+
+struct Derivative {
+  double dc = 0, dv = 0;
+};
+
+}  // namespace
+
+ValveState advance_valve_rk4(const ValveState& state, double t, double dt,
+                             const ValveOdeParameters& p, const ValveForcing& forcing) {
+  if (!(dt > 0)) throw InternalError(fmt::format("advance_valve_rk4: time step {} is not positive", dt));
+  const double beta = p.valve_damping;
+  auto rate = [&](double c, double v, double time) {
+    const double a = forcing(std::clamp(c, 0.0, 1.0), v, time);
+    if (!std::isfinite(a))
+      throw NumericalError(fmt::format("valve ODE: the forcing is not finite at t = {:.6g} s "
+                                       "(c = {:.6g}, dc/dt = {:.6g})",
+                                       time, c, v));
+    return Derivative{v, a - beta * v};
+  };
+  const double c0 = state.c, v0 = state.dc_dt, h = dt;
+  const Derivative k1 = rate(c0, v0, t);
+  const Derivative k2 = rate(c0 + 0.5 * h * k1.dc, v0 + 0.5 * h * k1.dv, t + 0.5 * h);
+  const Derivative k3 = rate(c0 + 0.5 * h * k2.dc, v0 + 0.5 * h * k2.dv, t + 0.5 * h);
+  const Derivative k4 = rate(c0 + h * k3.dc, v0 + h * k3.dv, t + h);
+  ValveState next;
+  next.c = c0 + h / 6.0 * (k1.dc + 2 * k2.dc + 2 * k3.dc + k4.dc);
+  next.dc_dt = v0 + h / 6.0 * (k1.dv + 2 * k2.dv + 2 * k3.dv + k4.dv);
+  if (!std::isfinite(next.c) || !std::isfinite(next.dc_dt))
+    throw NumericalError(fmt::format("valve ODE: the state is not finite after the step from "
+                                     "t = {:.6g} s",
+                                     t));
+  // Kinematic contact: c stays in [0, 1], and at a bound it cannot keep moving outwards.
+  if (next.c <= 0) {
+    next.c = 0;
+    next.dc_dt = std::max(next.dc_dt, 0.0);
+  } else if (next.c >= 1) {
+    next.c = 1;
+    next.dc_dt = std::min(next.dc_dt, 0.0);
+  }
+  return next;
+}
+
+ValveIntegrals& ValveIntegrals::operator+=(const ValveIntegrals& o) {
+  fluid += o.fluid;
+  elastic += o.elastic;
+  mass += o.mass;
+  mass_scale += o.mass_scale;
+  area += o.area;
+  return *this;
+}
+
+double normal_stress(const Eigen::Matrix3d& grad_u, double p, double mu, const Eigen::Vector3d& n) {
+  return -p + 2.0 * mu * n.dot(grad_u * n);
+}
+
+void accumulate_valve_integrals(const BandSample& sample, double weight, double normal_stress_value,
+                                const ValveIntegralParameters& p, ValveIntegrals& sums) {
+  if (!sample.in_band) return;
+  const double wd = weight * smeared_delta(sample.phi, p.eps);
+  if (wd == 0) return;
+  const double side = sample.phi > 0 ? 1.0 : (sample.phi < 0 ? -1.0 : 0.0);
+  const double rho_gamma = p.density_scaling * 2.0 * p.eps * p.blood_density;
+  sums.fluid += 2.0 * side * normal_stress_value * wd;
+  sums.mass += rho_gamma * sample.g.dot(sample.normal) * wd;
+  sums.mass_scale += std::abs(rho_gamma) * sample.g.norm() * wd;
+  sums.elastic += (sample.curvature - sample.reference_curvature - p.initial_curvature) * wd;
+  sums.area += wd;
+}
+
+void check_valve_mass(const ValveIntegrals& sums, const std::string& valve_file) {
+  if (!(sums.area > 0))
+    throw InputError(fmt::format(
+        "valve '{}': no quadrature point lies within eps of the valve, so its ODE integrals "
+        "vanish (valve outside the mesh, or eps smaller than the mesh size near it)",
+        valve_file));
+  if (!(sums.mass_scale > 0))
+    throw InputError(fmt::format(
+        "valve '{}': the mass integral int rho_Gamma g.n delta is zero because OpenDisplacement "
+        "is zero on the leaflets or the density scaling factor is 0; the valve ODE cannot be "
+        "solved",
+        valve_file));
+  if (!(std::abs(sums.mass) > vanishing_mass_fraction * sums.mass_scale))
+    throw InputError(fmt::format(
+        "valve '{}': the mass integral int rho_Gamma g.n delta = {:.3g} kg m vanishes against "
+        "int |rho_Gamma| |g| delta = {:.3g} kg m: OpenDisplacement is tangent to the leaflets, "
+        "so it does not open them; the valve ODE cannot be solved",
+        valve_file, sums.mass, sums.mass_scale));
+}
+
+double valve_forcing(const ValveIntegrals& sums, double gamma, const std::string& valve_file) {
+  check_valve_mass(sums, valve_file);
+  return (sums.fluid - gamma * sums.elastic) / sums.mass;
+}
+
+namespace {
+// int over the current surface of a field given at the vertices, linear on each triangle.
+template <class VertexValue>
+double surface_integral(const ValveLevelSet& ls, VertexValue value) {
+  const auto& pts = ls.current_points();
+  double sum = 0;
+  for (const auto& t : ls.surface().triangles) {
+    const double area = 0.5 * (pts[t[1]] - pts[t[0]]).cross(pts[t[2]] - pts[t[0]]).norm();
+    sum += area * (value(t[0]) + value(t[1]) + value(t[2])) / 3.0;
+  }
+  return sum;
+}
+}  // namespace
+
+double elastic_surface_integral(const ValveLevelSet& ls, double initial_curvature) {
+  const auto& h = ls.vertex_curvature();
+  const auto& h_hat = ls.reference_vertex_curvature();
+  return surface_integral(ls, [&](int i) { return h[i] - h_hat[i] - initial_curvature; });
+}
+
+double opening_flux_surface_integral(const ValveLevelSet& ls) {
+  const auto& g = ls.surface().opening_field;
+  const auto& n = ls.vertex_normals();
+  if (g.size() != n.size()) return 0.0;
+  return surface_integral(ls, [&](int i) { return g[i].dot(n[i]); });
+}
+
+}  // namespace pulmo::fsi::valve

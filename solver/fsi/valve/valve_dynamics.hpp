@@ -1,0 +1,105 @@
+// The reduced valve model (thesis eq. 2.9, Algorithm 1 step 2): the opening coefficient
+// c(t) in [0, 1] obeys
+//     c'' + beta c' = (F_fluid - gamma E_elastic) / M
+// with the integrals F_fluid = int f.n delta, E_elastic = int (H - H_hat - H0) delta and
+// M = int rho_Gamma g.n delta frozen over one step (computed by the solver at step n-1).
+// One explicit RK4 step per time step; at a bound the velocity is set to zero (kinematic
+// contact). No mesh in here.
+#pragma once
+#include <functional>
+
+#include <Eigen/Core>
+
+#include "solver/fsi/valve/valve_geometry.hpp"
+
+namespace pulmo::fsi::valve {
+
+struct ValveState {
+  double c = 0;      // opening coefficient
+  double dc_dt = 0;  // [1/s]
+};
+
+struct ValveOdeParameters {
+  double valve_damping = 0;  // beta [1/s] (not the backflow coefficient)
+};
+
+// Right-hand side of c'' = a(c, c', t) - beta c'. `acceleration` returns the forcing
+// (F - gamma E)/M [1/s^2]; it may depend on c (the elastic term does through H).
+using ValveForcing = std::function<double(double c, double dc_dt, double t)>;
+
+// One classical RK4 step of size dt from t, then the bounds [0, 1] with zero velocity at
+// a bound when it points outwards.
+//
+// Added detail (fsi-valve): the forcing is called with c clamped to [0, 1] (the surface
+// exists only there; RK4's stage values can overshoot a bound by O(dt^2)). A non-finite
+// result (forcing or state) is a NumericalError; dt must be > 0.
+ValveState advance_valve_rk4(const ValveState& state, double t, double dt,
+                             const ValveOdeParameters& p, const ValveForcing& forcing);
+
+// ---------------------------------------------------------------------------------------
+// Added by fsi-valve: the integrals of eq. 2.9 over the quadrature points of the band
+// (thesis eqs. 2.13, 2.14), as pure functions. Not collective: each rank accumulates its
+// own cells, the solver sums the four ValveIntegrals fields across ranks (MPI_SUM), then
+// calls check_valve_mass / valve_forcing.
+//
+// Signs (model-notes section 4): phi > 0 downstream, n the downstream unit normal.
+//   F = int 2 sign(phi) (sigma n).n delta               [N]
+//     The factor 2 makes delta+- = 2 delta on each side one-sided deltas that integrate
+//     to 1 across their half of the band, so that a normal stress uniform on each side
+//     gives F = [(sigma n).n]^+_- |Gamma| exactly (the thesis writes delta+- without the
+//     normalisation, which halves F). Pressure only, (sigma n).n = -p:
+//     F = (p_up - p_down) |Gamma| > 0 in systole: a jump pushing downstream opens.
+//     For a pressure that drops smoothly across the band (the resistive layer makes it
+//     follow the smeared Heaviside), F measures half the jump; the calibrated
+//     parameters absorb this, as in the thesis.
+//   M = int rho_Gamma g.n delta,  rho_Gamma = s 2 eps rho   [kg m] (kg/m^2 x m x m^2)
+//     > 0 for s > 0 when g.n > 0 (leaflets move downstream as they open).
+//   E = int (H - H_hat - H0) delta                          [m] (1/m x m^2)
+//     with H = -div n of the current shape and H_hat of the closed shape at the same
+//     material point, H0 the initial curvature term [1/m]. gamma [N/m] multiplies it. Whether gamma E pulls towards closure depends on how the
+//     leaflets bend as they open (see README.md): the solver checks the sign.
+// The forcing of the ODE is (F - gamma E) / M [1/s^2].
+// ---------------------------------------------------------------------------------------
+
+struct ValveIntegralParameters {
+  double eps = 0;                 // half-thickness of the band [m]
+  double blood_density = 0;       // rho [kg/m^3]
+  double density_scaling = 1;     // s: rho_Gamma = s 2 eps rho (dimensionless, may be < 0)
+  double initial_curvature = 0;   // H0 [1/m]
+};
+
+struct ValveIntegrals {
+  double fluid = 0;       // F [N]
+  double elastic = 0;     // E [m]
+  double mass = 0;        // M [kg m]
+  double mass_scale = 0;  // int |rho_Gamma| |g| delta [kg m]: what M is compared with
+  double area = 0;        // int delta [m^2], the smeared area of the leaflets
+  ValveIntegrals& operator+=(const ValveIntegrals& o);
+};
+
+// (sigma n).n = -p + mu n.(grad u + grad u^T) n = -p + 2 mu n.(grad u) n, with
+// grad_u(i, j) = d u_i / d x_j [1/s], p [Pa], mu [Pa s], n unit. [Pa]
+double normal_stress(const Eigen::Matrix3d& grad_u, double p, double mu, const Eigen::Vector3d& n);
+
+// Adds one quadrature point: `sample` from ValveLevelSet::evaluate at the point, `weight`
+// its quadrature weight times Jacobian [m^3], `normal_stress` (sigma n).n there with
+// n = sample.normal [Pa] (pressure-only: -p). Points outside the band add nothing.
+void accumulate_valve_integrals(const BandSample& sample, double weight, double normal_stress,
+                                const ValveIntegralParameters& p, ValveIntegrals& sums);
+
+// Refuses (InputError naming `valve_file`) a valve whose mass integral vanishes: no band
+// at all, g = 0, g tangent to the leaflets, or s = 0; |M| <= 1e-6 mass_scale counts as 0.
+void check_valve_mass(const ValveIntegrals& sums, const std::string& valve_file);
+
+// (F - gamma E) / M [1/s^2] after check_valve_mass. gamma [N/m].
+double valve_forcing(const ValveIntegrals& sums, double gamma, const std::string& valve_file);
+
+// The same integrals on the surface itself, for the current shape of `level_set` (no
+// mesh; the band integrals above tend to these as eps -> 0): int_Gamma (H - H_hat - H0) dA
+// [m] and int_Gamma g.n dA [m^3]. For start-up checks of the signs, e.g. that
+// gamma * elastic_surface_integral at c = 1 is > 0 (the elastic term closes the valve)
+// and that the opening flux is > 0 (g moves the leaflets downstream).
+double elastic_surface_integral(const ValveLevelSet& level_set, double initial_curvature);
+double opening_flux_surface_integral(const ValveLevelSet& level_set);
+
+}  // namespace pulmo::fsi::valve
