@@ -1,0 +1,139 @@
+#include "postprocess/post/report.hpp"
+
+#include <cmath>
+#include <ctime>
+
+#include <fmt/format.h>
+
+namespace pulmo::post {
+
+std::string html_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += c;
+    }
+  }
+  return o;
+}
+
+namespace {
+std::string row(const std::string& k, const std::string& v) {
+  return fmt::format("<tr><th>{}</th><td>{}</td></tr>\n", html_escape(k), html_escape(v));
+}
+std::string point(const nlohmann::json& j) {
+  if (!j.is_array() || j.size() != 3) return j.dump();
+  return fmt::format("({:.5g}, {:.5g}, {:.5g}) m", j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+}
+std::string direction(const nlohmann::json& j) {
+  if (!j.is_array() || j.size() != 3) return j.dump();
+  return fmt::format("({:.4f}, {:.4f}, {:.4f})", j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+}
+std::string value(const nlohmann::json& j, const char* key) { return j.contains(key) ? j[key].dump() : "(absent)"; }
+std::string text_of(const nlohmann::json& j, const char* key) {
+  return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : value(j, key);
+}
+}  // namespace
+
+std::string report_html(const ReportInput& in) {
+  const auto& r = in.result;
+  std::string h = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>pulmo-post: " + html_escape(in.case_name) +
+                  "</title>\n<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+                  "table{border-collapse:collapse;margin:8px 0}th,td{border:1px solid #bbb;padding:3px 8px;text-align:left}"
+                  "img{max-width:100%;border:1px solid #ddd}pre{background:#f6f6f6;padding:6px;overflow-x:auto;font-size:85%}"
+                  ".grid{display:grid;grid-template-columns:1fr 1fr;gap:8px}</style></head><body>\n";
+  h += "<h1>Hemodynamics report: " + html_escape(in.case_name) + "</h1>\n";
+  char date[64];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&now));
+  h += "<h2>Case and provenance</h2>\n<table>\n";
+  h += row("case", in.case_name);
+  h += row("run folder", text_of(r, "run"));
+  h += row("mesh", text_of(r, "mesh"));
+  h += row("generated", date);
+  h += row("postprocessing", text_of(in.provenance, "stage") + " " + text_of(in.provenance, "pulmo_version") + " (commit " +
+                                 text_of(in.provenance, "git_commit") + ")");
+  h += row("command", text_of(in.provenance, "command_line"));
+  if (!in.solver_provenance.empty()) {
+    h += row("solver", text_of(in.solver_provenance, "stage") + " " + text_of(in.solver_provenance, "pulmo_version") +
+                           " (commit " + text_of(in.solver_provenance, "git_commit") + ")");
+    h += row("solver command", text_of(in.solver_provenance, "command_line"));
+  } else {
+    h += row("solver", "RUN/fsi.provenance.json absent");
+  }
+  if (!in.solver_summary.empty()) {
+    h += row("solver steps", value(in.solver_summary, "steps"));
+    h += row("solver final time [s]", value(in.solver_summary, "final_time"));
+    h += row("solver wall time [s]", value(in.solver_summary, "wall_time_s"));
+  }
+  h += "</table>\n";
+  const auto& iv = r["interval"];
+  h += fmt::format("<p><b>Interval averaged</b> (TAWSS, OSI, RRT): [{:.5g}, {:.5g}] s over {} output steps{}.</p>\n",
+                   iv[0].get<double>(), iv[1].get<double>(), r["steps_processed"].get<size_t>(),
+                   in.whole_cycle ? ", at least one whole heartbeat"
+                                  : fmt::format(" &mdash; <b>shorter than the period {} s: partial-cycle indices</b>",
+                                                in.period));
+  h += "<details><summary>Parameters used (pulmo-post .prm)</summary><pre>" + html_escape(in.used_prm) + "</pre></details>\n";
+
+  h += "<h2>Where the quantities are taken</h2>\n<table>\n";
+  h += row("valve centre / axis / radius", point(r["valve"]["centre"]) + " / " + direction(r["valve"]["normal"]) +
+                                               fmt::format(" / {:.4g} m", r["valve"]["radius"].get<double>()));
+  h += row("valve frame from", text_of(r["valve"], "source"));
+  h += row("upstream control volume", point(r["control_volumes"]["upstream"]));
+  h += row("downstream control volume", point(r["control_volumes"]["downstream"]));
+  h += row("control volume radius [m]", value(r["control_volumes"], "radius"));
+  h += row("velocity slice origin (normal = valve axis)", point(r["slice"]["origin"]));
+  h += row("velocity slice disc radius [m]", value(r["slice"], "radius"));
+  h += row("bifurcation sphere", point(r["bifurcation"]["centre"]) +
+                                     fmt::format(", radius {:.4g} m", r["bifurcation"]["radius"].get<double>()));
+  h += row("bifurcation located by", text_of(r["bifurcation"], "source"));
+  h += row("viscosity [Pa s]", value(r, "viscosity_Pa_s"));
+  h += row("WSS gradient recovery", text_of(r, "wss_gradient"));
+  h += row("Q isosurface level [1/s^2]", value(r, "q_level"));
+  h += "</table>\n";
+
+  h += "<h2>Results</h2>\n<table>\n";
+  h += row("peak max |u| on the upstream slice [m/s]", value(r, "max_velocity_slice_peak"));
+  h += row("peak pressure jump p_up - p_down [Pa]", value(r, "p_jump_peak"));
+  h += row("mean TAWSS over the wall [Pa]", value(r, "tawss_mean"));
+  h += row("max OSI", value(r, "osi_max"));
+  h += "</table>\n";
+  h += "<h3>Valve events (as pulmo-fsi computed them, summary.json)</h3>\n";
+  if (in.events.empty()) {
+    h += "<p>No valve events in RUN/summary.json.</p>\n";
+  } else {
+    h += "<table><tr><th>kind</th><th>start [s]</th><th>end [s]</th><th>jump at start [Pa]</th><th>[mmHg]</th></tr>\n";
+    for (const auto& e : in.events)
+      h += fmt::format("<tr><td>{}</td><td>{:.4f}</td><td>{:.4f}</td><td>{:.4g}</td><td>{:.3g}</td></tr>\n",
+                       html_escape(e.kind), e.start, e.end, e.jump_at_start_Pa, e.jump_at_start_Pa / 133.322);
+    h += "</table>\n";
+  }
+  h += "<p>Tables: <a href=\"control_volumes.csv\">control_volumes.csv</a>, <a href=\"benchmarks.csv\">benchmarks.csv</a>, "
+       "<a href=\"boundaries.csv\">boundaries.csv</a>, <a href=\"wss.csv\">wss.csv</a>, "
+       "<a href=\"valve_events.csv\">valve_events.csv</a>. Fields for ParaView: volume.xdmf (Q, |u|), wss.pvd, "
+       "q-isosurface.pvd, wall/wall-indices.vtp, snapshots/*.vtu, landmarks.vtp.</p>\n";
+  h += "<h2>Plots</h2>\n<div class=\"grid\">\n";
+  for (const auto& p : in.plots)
+    h += fmt::format("<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>\n", p.file,
+                     html_escape(p.title), html_escape(p.title));
+  h += "</div>\n<h2>Images</h2>\n<div class=\"grid\">\n";
+  for (const auto& i : in.images)
+    h += fmt::format("<figure><img src=\"{}\" alt=\"{}\"><figcaption>{} (t = {:.4f} s)</figcaption></figure>\n", i.file,
+                     html_escape(i.kind), html_escape(i.kind), i.t);
+  h += "</div>\n<h2>Definitions</h2>\n<ul>\n"
+       "<li>WSS vector &tau;<sub>w</sub> = &minus;(I &minus; n n<sup>T</sup>) &mu; (&nabla;u + &nabla;u<sup>T</sup>) n, n the "
+       "outward unit normal; WSS = |&tau;<sub>w</sub>| (thesis 4.5).</li>\n"
+       "<li>TAWSS = (1/T)&int;|&tau;<sub>w</sub>|dt; OSI = &frac12;(1 &minus; |&int;&tau;<sub>w</sub>dt| / "
+       "&int;|&tau;<sub>w</sub>|dt); RRT = 1/((1&minus;2 OSI) TAWSS); trapezoidal rule over the output steps.</li>\n"
+       "<li>Q = &frac12;(|W|<sub>F</sub><sup>2</sup> &minus; |S|<sub>F</sub><sup>2</sup>), W and S the antisymmetric and "
+       "symmetric parts of &nabla;u (the same as VTK's Q-criterion).</li>\n"
+       "<li>p_jump = mean p in the upstream sphere &minus; mean p in the downstream sphere; &Delta;p = mean p on the inlet "
+       "&minus; area-weighted mean p on the outlets.</li>\n</ul>\n</body></html>\n";
+  return h;
+}
+
+}  // namespace pulmo::post

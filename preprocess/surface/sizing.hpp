@@ -1,0 +1,45 @@
+// Target edge length of the surface remeshing (thesis 3.1: vmtk's `edgelength` array,
+// about 3.6 mm at the valve and 8 mm at the bifurcation, before the tet -> hex split
+// halves every edge).
+#pragma once
+#include <functional>
+#include <string>
+
+#include "preprocess/surface/trimesh.hpp"
+
+namespace pulmo::surface {
+
+enum class SizingKind {
+  constant,        // h everywhere
+  array,           // a point array on the input (vmtk's `edgelength`), in the input's unit
+  valve_distance,  // a function of the distance d from the valve plane (below)
+  expression       // a muparser expression of x, y, z [m] giving h [m]
+};
+
+// valve_distance: with d = |n . (x - p)| the distance from the plane through p with
+// normal n,
+//   h(d) = h_valve                                          for d <= fine_half_width
+//   h(d) = h_valve + (h_far - h_valve) (d - w) / ramp       for w < d < w + ramp
+//   h(d) = h_far                                            for d >= w + ramp.
+struct ValveSizing {
+  Vec3 point = Vec3::Zero();
+  Vec3 normal = Vec3::UnitZ();
+  double h_valve = 3.4e-3, h_far = 8e-3, fine_half_width = 0.020, ramp = 0.012;
+};
+
+struct SizingSpec {
+  SizingKind kind = SizingKind::constant;
+  double h = 0;              // constant [m]
+  ValveSizing valve;
+  std::string expression;    // muparser, variables x, y, z in metres
+  std::string array_name = "edgelength";
+};
+
+// The target length as a function of position, for the kinds that are one (all but
+// `array`, which the remesher interpolates on the input). InputError for an expression
+// that does not parse or gives a non-positive length at `probe`.
+std::function<double(const Vec3&)> position_sizing(const SizingSpec& spec, const Vec3& probe);
+
+double valve_distance_length(const ValveSizing& s, const Vec3& x);
+
+}  // namespace pulmo::surface

@@ -1,0 +1,15 @@
+// Edge-collapse simplification of an open triangulated surface (CGAL): the link
+// condition keeps it manifold, collapses on the boundary keep its vertices in their
+// loop's plane (the open ends stay planar), and a collapse that would turn a triangle
+// over is refused.
+#pragma once
+#include <vtkSmartPointer.h>
+
+class vtkPolyData;
+
+namespace pulmo::synth {
+
+// Keeps about `keep_ratio` (0..1] of the edges. The input must be an oriented manifold.
+vtkSmartPointer<vtkPolyData> simplify_surface(vtkPolyData* surface, double keep_ratio);
+
+}  // namespace pulmo::synth
