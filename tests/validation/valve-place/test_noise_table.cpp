@@ -1,0 +1,84 @@
+// Placement errors against landmark noise from 0 to 1 mm on pulmo-synth's two patients
+// (issue 5): the exact landmarks of truth.json perturbed here with fixed seeds by the same
+// model as pulmo-synth (each point by a random vector of RMS length `noise`, the ring
+// normal tilted by noise / ring radius). Prints a Markdown table.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <vtkPolyData.h>
+
+#include "preprocess/valve-place/placement.hpp"
+#include "../../unit/valve-place/synthetic_valve.hpp"
+
+using namespace pulmo::valve;
+using namespace pulmo::valve::synthetic;
+
+namespace {
+Vec3 vec(const nlohmann::json& j) { return Vec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>()); }
+nlohmann::json arr(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+nlohmann::json perturb(nlohmann::json lm, double noise_mm, double ring_radius_mm, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 1);
+  auto jitter = [&](nlohmann::json& p) { p = arr(vec(p) + Vec3(n(rng), n(rng), n(rng)) * noise_mm / std::sqrt(3.0)); };
+  for (auto& p : lm["stent_vertices"]) jitter(p);
+  for (auto& p : lm["commissures"]) jitter(p);
+  jitter(lm["ring_plane"]["point"]);
+  const Vec3 normal = vec(lm["ring_plane"]["normal"]).normalized();
+  Vec3 e1, e2;
+  plane_basis(normal, e1, e2);
+  const double tilt = noise_mm / ring_radius_mm / std::sqrt(2.0);
+  lm["ring_plane"]["normal"] = arr((normal + tilt * (n(rng) * e1 + n(rng) * e2)).normalized());
+  return lm;
+}
+}  // namespace
+
+TEST(ValvePlacement, ErrorsAgainstLandmarkNoise) {
+  const std::string tpl_path = std::string(PULMO_SOURCE_DIR) + "/data/valve/template.vtp";
+  if (!std::ifstream(tpl_path)) GTEST_SKIP() << "no pulmo-synth data";
+  const auto tpl = read_template(tpl_path, "", true);
+  std::printf("\n| patient | noise [mm] | centre [mm] mean / max | axis [deg] mean / max | commissures [deg] mean / max "
+              "| attachment-wall [mm] max |\n|---|---|---|---|---|---|\n");
+  for (const std::string patient : {"patient-a", "patient-b"}) {
+    const std::string dir = std::string(PULMO_SOURCE_DIR) + "/data/cases/" + patient;
+    const auto truth = read_json(dir + "/truth.json");
+    auto capped = cap_synthetic_artery(dir + "/artery-open.vtp", truth);
+    const Lumen lumen(capped, "capped");
+    const auto& v = truth["valve"];
+    const Vec3 centre = vec(v["centre"]) * 1e-3, axis = vec(v["axis"]).normalized(), ref = vec(v["angle_reference"]);
+    const Vec3 e1 = (ref - ref.dot(axis) * axis).normalized(), e2 = axis.cross(e1);
+    for (double noise : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+      const int seeds = noise == 0 ? 1 : 6;
+      double c_sum = 0, c_max = 0, a_sum = 0, a_max = 0, k_sum = 0, k_max = 0, att_max = 0;
+      for (int seed = 1; seed <= seeds; ++seed) {
+        const auto lm = perturb(truth["landmarks_exact"], noise, v["ring_radius"].get<double>(), unsigned(seed));
+        const std::string path = write_temp_text(lm.dump(), "noise.json");
+        const Placement p = place_valve(tpl, lumen, read_landmarks(path, ""), {}, "capped", path);
+        const double ce = (p.centre - centre).norm() * 1e3, ae = angle_between(p.axis, axis) * 180 / M_PI;
+        double ke = 0;
+        for (const auto& c : p.commissures) {
+          const Vec3 d = c - centre;
+          const double az = std::atan2(d.dot(e2), d.dot(e1)) * 180 / M_PI;
+          double best = 1e9;
+          for (const auto& t : v["commissure_angles_deg"])
+            best = std::min(best, std::abs(std::remainder(az - t.get<double>(), 360.0)));
+          ke = std::max(ke, best);
+        }
+        c_sum += ce, a_sum += ae, k_sum += ke;
+        c_max = std::max(c_max, ce), a_max = std::max(a_max, ae), k_max = std::max(k_max, ke);
+        att_max = std::max(att_max, p.max_attachment_wall_distance * 1e3);
+      }
+      std::printf("| %s | %.2f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %.3f |\n", patient.c_str(), noise,
+                  c_sum / seeds, c_max, a_sum / seeds, a_max, k_sum / seeds, k_max, att_max);
+      if (noise == 0) {
+        EXPECT_LT(c_max, 0.5);
+        EXPECT_LT(a_max, 2.0);
+        EXPECT_LT(k_max, 2.0);
+      }
+      EXPECT_LT(att_max, 0.3);
+    }
+  }
+}
