@@ -30,7 +30,7 @@ endfunction()
 add_subdirectory(pipeline)
 # Every stage folder with a CMakeLists.txt is built: a new stage needs no edit here.
 foreach(wing preprocess solver postprocess)
-  file(GLOB stage_dirs LIST_DIRECTORIES true ${CMAKE_SOURCE_DIR}/${wing}/*)
+  file(GLOB stage_dirs CONFIGURE_DEPENDS LIST_DIRECTORIES true ${CMAKE_SOURCE_DIR}/${wing}/*)
   list(SORT stage_dirs)
   foreach(dir ${stage_dirs})
     get_filename_component(area ${dir} NAME)

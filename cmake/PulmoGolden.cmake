@@ -6,7 +6,7 @@
 #   np            optional: the number of MPI ranks to run the stage with
 # Adding a case is adding a folder: this function registers every one it finds.
 function(pulmo_add_golden_tests)
-  file(GLOB case_args ${CMAKE_SOURCE_DIR}/tests/golden/*/*/args)
+  file(GLOB case_args CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/golden/*/*/args)
   list(SORT case_args)
   foreach(args ${case_args})
     get_filename_component(case_dir ${args} DIRECTORY)

@@ -7,7 +7,7 @@
 # Each suite folder holds one subfolder per area; a subfolder with a CMakeLists.txt is
 # picked up here, so an area adds its tests without editing this file.
 foreach(suite unit mpi e2e validation bench)
-  file(GLOB areas LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/*)
+  file(GLOB areas CONFIGURE_DEPENDS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/*)
   list(SORT areas)
   foreach(dir ${areas})
     get_filename_component(area ${dir} NAME)
