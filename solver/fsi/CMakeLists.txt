@@ -1,5 +1,28 @@
 # pulmo-fsi: the 3D fluid solver with the resistive immersed valve.
-# valve/ (valve geometry and the valve ODE, no PETSc inside) is its own library.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/valve/CMakeLists.txt)
+# valve/ (valve geometry and the valve ODE, no PETSc inside) is its own library, owned
+# by the valve area; pulmo-fsi uses it when it exists (PULMO_HAVE_FSI_VALVE).
+option(PULMO_FSI_WITH_VALVE "build pulmo-fsi with the valve library (solver/fsi/valve)" ON)
+if(PULMO_FSI_WITH_VALVE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/valve/CMakeLists.txt)
   add_subdirectory(valve)
 endif()
+
+# The solver as data flowing through it (docs/style.md): mesh -> dofs -> kernels ->
+# assembly -> bc -> riis (valve terms) -> solve -> time -> io.
+pulmo_add_library(NAME pulmo_fsi
+  SOURCES mesh/hex_mesh.cpp mesh/partition.cpp
+          dofs/dof_map.cpp
+          kernels/q1_hex.cpp kernels/vms_element.cpp
+          assembly/fluid_system.cpp
+          bc/time_signal.cpp bc/boundary_conditions.cpp
+          riis/immersed_surface.cpp riis/valve_motion.cpp riis/valve_band.cpp
+          solve/linear_solver.cpp
+          time/simulation.cpp
+          io/checkpoint.cpp io/run_output.cpp
+          fsi_parameters.cpp
+  LIBS pulmo_pipeline PkgConfig::PETSC MPI::MPI_CXX pulmo_hdf5 pulmo_muparser Eigen3::Eigen ${VTK_LIBRARIES})
+if(TARGET pulmo_fsi_valve)
+  target_link_libraries(pulmo_fsi PUBLIC pulmo_fsi_valve)
+  target_compile_definitions(pulmo_fsi PUBLIC PULMO_HAVE_FSI_VALVE)
+endif()
+
+pulmo_add_stage(NAME pulmo-fsi SOURCES main.cpp LIBS pulmo_fsi)

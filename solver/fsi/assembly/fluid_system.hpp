@@ -1,0 +1,50 @@
+// The linear system of one time step, assembled from the element kernels into PETSc
+// objects: an MPIAIJ matrix of block size 4 (4 x 4 node blocks inserted with
+// MatSetValuesBlockedLocal), its sparsity preallocated once from the mesh and kept for
+// every step (MAT_KEEP_NONZERO_PATTERN, new nonzeros are an error), and a ghosted
+// right-hand side. Then the boundary conditions: traction and backflow on pressure
+// faces, Dirichlet rows (wall, inlets) replaced by identity rows. Collective.
+#pragma once
+#include <petscmat.h>
+
+#include <map>
+
+#include "solver/fsi/bc/boundary_conditions.hpp"
+#include "solver/fsi/dofs/dof_map.hpp"
+#include "solver/fsi/kernels/vms_element.hpp"
+#include "solver/fsi/riis/valve_band.hpp"
+
+namespace pulmo::fsi::assembly {
+
+class FluidSystem {
+ public:
+  FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs);
+  ~FluidSystem();
+  FluidSystem(const FluidSystem&) = delete;
+  FluidSystem& operator=(const FluidSystem&) = delete;
+
+  // Assembles the step to time t from u^{n-1} = `previous` (a ghosted vector) and sets
+  // `guess`'s Dirichlet entries to their values at t.
+  void assemble(double t, Vec previous, const kernels::FluidCoefficients& k, const riis::ValveBand* band,
+                Vec guess);
+  Mat matrix() const { return matrix_; }
+  Vec rhs() const { return rhs_; }
+
+  // Per boundary tag: flow rate int u.n [m^3/s] (positive out of the domain) and mean
+  // pressure [Pa] of the solution `x` (ghosted). Collective.
+  struct BoundaryMeasures {
+    double flow_rate = 0, mean_pressure = 0, area = 0;
+  };
+  std::map<int, BoundaryMeasures> measure_boundaries(Vec x) const;
+
+ private:
+  const mesh::LocalMesh& mesh_;
+  const dofs::DofMap& dofs_;
+  const bc::BoundaryConditions& bcs_;
+  Mat matrix_ = nullptr;
+  Vec rhs_ = nullptr;
+  std::vector<LocalIndex> dirichlet_nodes_;  // owned local nodes
+  std::vector<PetscInt> dirichlet_rows_;     // their global velocity dofs
+};
+
+}  // namespace pulmo::fsi::assembly

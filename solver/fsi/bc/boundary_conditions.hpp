@@ -1,0 +1,71 @@
+// Boundary conditions chosen per CellEntityIds in the parameter file (subsection
+// "boundary conditions"):
+//   wall      = wall                        no-slip
+//   pressure  = inlet: p_in; outlet_lpa: p_out; outlet_rpa: 0
+//             traction sigma n = -p n, n outward (model-notes sign table); p a bc.csv
+//             column, a number [Pa] or an expression of t
+//   flow      = inlet: Q_in                 velocity inlet from a flow rate [m^3/s] into the
+//             domain (column, number or expression), profile flat or fully developed for
+//             the face's own shape (-Lap w = 1 on the face, w = 0 on its rim)
+//   velocity  = inlet: 0, 0, 0.1*sin(pi*t)  velocity expressions of x, y, z, t [m/s]
+// Boundaries are named by BoundaryNames or by tag number; every tag of the mesh needs
+// exactly one condition. Pressure boundaries are the Neumann ones (backflow stabilised).
+#pragma once
+#include <map>
+#include <optional>
+#include <vector>
+
+#include "pipeline/params.hpp"
+#include "pipeline/table.hpp"
+#include "solver/fsi/bc/time_signal.hpp"
+#include "solver/fsi/mesh/hex_mesh.hpp"
+
+namespace pulmo::fsi::bc {
+
+void declare_parameters(Parameters& prm);
+
+enum class Kind { wall, pressure, flow, velocity };
+
+struct Boundary {
+  int tag = 0;
+  std::string name;
+  Kind kind = Kind::wall;
+  std::optional<TimeSignal> signal;              // pressure [Pa] or flow rate [m^3/s]
+  std::optional<VelocityExpression> velocity;    // Kind::velocity
+  std::map<GlobalIndex, double> profile;         // flow: input node -> shape w (0 on the rim)
+  double profile_flux = 0;                       // int_face w dA [m^2]
+  Vec3 mean_normal{0, 0, 0};                     // outward, unit
+  double area = 0;                               // [m^2]
+  Vec3 centroid{0, 0, 0};                        // [m]
+};
+
+class BoundaryConditions {
+ public:
+  // `bc_table` may be null (then only numbers and expressions are allowed).
+  BoundaryConditions(const Parameters& prm, const mesh::HexMesh& mesh, const Table* bc_table, double t0,
+                     double t_end);
+  const std::vector<Boundary>& boundaries() const { return boundaries_; }
+  const Boundary& boundary(int tag) const;
+  bool is_neumann(int tag) const { return boundary(tag).kind == Kind::pressure; }
+  double pressure(int tag, double t) const;
+  double flow_rate(int tag, double t) const;  // into the domain [m^3/s]
+  // Dirichlet nodes (input numbering) and which boundary sets them; a node on both a
+  // wall and an inlet is a wall node.
+  const std::map<GlobalIndex, int>& dirichlet_nodes() const { return dirichlet_; }
+  Vec3 dirichlet_velocity(GlobalIndex input_node, const Vec3& x, double t) const;
+  double backflow_beta() const { return beta_; }
+
+ private:
+  std::vector<Boundary> boundaries_;
+  std::map<int, size_t> index_;
+  std::map<GlobalIndex, int> dirichlet_;
+  double beta_ = 1;
+};
+
+// The fully developed profile of a face: -Lap_s w = 1 on the tagged quads, w = 0 on
+// nodes shared with other boundaries (the rim). Returns input node -> w [m^2].
+std::map<GlobalIndex, double> developed_profile(const mesh::HexMesh& mesh, int tag);
+// Flat profile: 1 inside, 0 on the rim.
+std::map<GlobalIndex, double> flat_profile(const mesh::HexMesh& mesh, int tag);
+
+}  // namespace pulmo::fsi::bc

@@ -1,0 +1,50 @@
+#include "solver/fsi/fsi_parameters.hpp"
+
+#include "solver/fsi/bc/boundary_conditions.hpp"
+#include "solver/fsi/riis/valve_motion.hpp"
+#include "solver/fsi/solve/linear_solver.hpp"
+
+namespace pulmo::fsi {
+
+void declare_fsi_parameters(Parameters& prm) {
+  prm.real("physics/density", 1.06e3, "kg/m^3", "blood density rho (thesis 4.1)", 1.0, 1e5)
+      .real("physics/viscosity", 3.5e-3, "Pa s", "blood dynamic viscosity mu (thesis 4.1)", 1e-8, 1e3)
+      .selection("physics/viscous term", "symmetric", {"symmetric", "laplacian"},
+                 "mu (grad u + grad u^T) : grad v as thesis 2.2, or mu grad u : grad v (whose natural condition "
+                 "a fully developed outflow satisfies exactly)")
+      .real("time/start time", 0.0, "s", "t0: the first step solves for t0 + dt (thesis 4.3 starts just before "
+                                         "the valve opens)")
+      .real("time/end time", 1e-3, "s", "time of the last step")
+      .real("time/time step", 1e-4, "s", "dt (BDF1, thesis 4.1)", 1e-9, 10.0)
+      .real("stabilisation/C_r", 30.0, "", "C_r = 60 * 2^(r-2) of tau_M (30 for Q1, thesis 2.5.1)", 0.0)
+      .boolean("stabilisation/supg pspg", true, "SUPG-PSPG VMS stabilisation (Q1-Q1 needs it)")
+      .boolean("stabilisation/resistive term in tau_M", true,
+               "include (R/eps)^2 delta^2 in tau_M as thesis 2.5.1 states")
+      .integer("output/every", 100, "write fields and valve surfaces every K steps (and the last step)", 1)
+      .integer("output/checkpoint every", 500, "write a checkpoint every M steps (and the last step)", 1)
+      .boolean("output/level set", true, "write phi and delta with the fields")
+      .real("output/max velocity", 50.0, "m/s",
+            "stop (exit 3) when |u| exceeds this bound anywhere: no physiological flow comes close", 0.0)
+      .boolean("output/progress", true, "print a progress line with ETA");
+  bc::declare_parameters(prm);
+  riis::declare_parameters(prm);
+  prm.real("valve/density factor", 1.0, "", "full-fsi: s in rho_Gamma = s 2 eps rho")
+      .real("valve/initial curvature term", 0.0, "1/m", "full-fsi: H0 in int (H - H_hat - H0) delta")
+      .selection("valve/fluid stress", "full", {"full", "pressure"},
+                 "full-fsi: fluid force from the full normal stress jump or the pressure jump only");
+  solve::declare_parameters(prm);
+}
+
+kernels::FluidCoefficients fluid_coefficients(const Parameters& prm) {
+  kernels::FluidCoefficients k;
+  k.density = prm.get_real("physics/density");
+  k.viscosity = prm.get_real("physics/viscosity");
+  k.dt = prm.get_real("time/time step");
+  k.c_r = prm.get_real("stabilisation/C_r");
+  k.symmetric_viscous = prm.get_text("physics/viscous term") == "symmetric";
+  k.supg_pspg = prm.get_bool("stabilisation/supg pspg");
+  k.resistive_tau = prm.get_bool("stabilisation/resistive term in tau_M");
+  return k;
+}
+
+}  // namespace pulmo::fsi

@@ -1,0 +1,32 @@
+// Checkpoints: everything the next step needs, stored by mesh INPUT node number so a
+// restart works on any rank count: the solution (u, p) of the last step (u^{n-1} of the
+// next one and its GMRES initial guess), the valve state (c, c', c^{n-1}), the time, the
+// step number and the output counter. One HDF5 file written by rank 0, atomically.
+#pragma once
+#include <petscvec.h>
+
+#include <string>
+
+#include "solver/fsi/mesh/partition.hpp"
+
+namespace pulmo::fsi::io {
+
+struct CheckpointState {
+  double t = 0, dt = 0, t0 = 0;
+  long step = 0;
+  double c = 0, dc_dt = 0, c_previous = 0;
+  long outputs_written = 0;
+  long n_nodes = 0, n_cells = 0;
+};
+
+// Collective. Writes `folder`/state.h5 (folder created).
+void write_checkpoint(MPI_Comm comm, const std::string& folder, const mesh::LocalMesh& mesh, Vec solution,
+                      const CheckpointState& state);
+// Collective. Reads `folder`/state.h5 into `solution` (a ghosted vector); InputError
+// if it belongs to another mesh.
+CheckpointState read_checkpoint(const std::string& folder, const mesh::LocalMesh& mesh, Vec solution);
+
+// The whole solution in input order, on every rank: 4 values per node (u, v, w, p).
+std::vector<double> gather_solution(MPI_Comm comm, const mesh::LocalMesh& mesh, Vec solution);
+
+}  // namespace pulmo::fsi::io

@@ -1,0 +1,67 @@
+// One hexahedron's contribution to the linear system of a BDF1 step (thesis eq. 2.18):
+// Galerkin Navier-Stokes with semi-implicit convection u^{n-1}.grad u^n, the resistive
+// term of the immersed valve, and SUPG-PSPG in the VMS form of eq. 2.17 with
+//   tau_M = (rho^2/dt^2 + rho^2 w.G w + C_r mu^2 G:G + sigma^2)^(-1/2),
+//   tau_C = (tau_M g.g)^(-1),        sigma = sum over valves of (R/eps) delta,
+// G and g from the unit reference cube. Rows and columns are node-major with 4 dofs per
+// node (u, v, w, p). Signs follow model-notes section 4: the momentum row carries
+// -(p, div v), the continuity row +(div u, q) + tau_M (r_M, grad q), so the pressure
+// block is positive and PETSc's selfp Schur approximation is fit for AMG.
+// The viscous second derivatives in r_M vanish for Q1 on parallelepipeds and are
+// dropped (as usual for trilinear elements). Pure function: no PETSc, no MPI.
+#pragma once
+#include <array>
+
+#include "solver/fsi/kernels/q1_hex.hpp"
+
+namespace pulmo::fsi::kernels {
+
+constexpr int element_dofs = nodes_per_hex * dofs_per_node;  // 32
+
+struct FluidCoefficients {
+  double density = 1060;     // rho [kg/m^3]
+  double viscosity = 3.5e-3;  // mu [Pa s]
+  double dt = 1e-4;           // [s]
+  double c_r = 30;            // C_r = 60 * 2^(r-2) for r = 1
+  bool symmetric_viscous = true;  // mu (grad u + grad u^T) : grad v, else mu grad u : grad v
+  bool supg_pspg = true;
+  bool resistive_tau = true;  // (R/eps)^2 delta^2 in tau_M (thesis eq. after 2.17)
+};
+
+// Valve data at the 8 Gauss points of one cell (zero away from the valves).
+struct ResistiveData {
+  std::array<double, 8> sigma{};     // sum of (R/eps) delta [kg/(m^3 s)]
+  std::array<Vec3, 8> sigma_u_gamma;  // sum of (R/eps) delta u_Gamma [kg/(m^2 s^2)]
+  bool active = false;
+  ResistiveData() { sigma_u_gamma.fill(Vec3::Zero()); }
+};
+
+struct ElementSystem {
+  std::array<double, element_dofs * element_dofs> matrix;  // row-major
+  std::array<double, element_dofs> rhs;
+};
+
+// x: node coordinates [m]; u_prev: u^{n-1} at the nodes [m/s].
+void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
+                          const std::array<Vec3, nodes_per_hex>& u_prev,
+                          const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out);
+
+// tau_M at one point (exposed for tests).
+double tau_m(const FluidCoefficients& k, const Vec3& w, const Mat3& metric, double sigma);
+
+// Boundary face terms on a Neumann face (outward unit normal): traction sigma n = -p n
+// (rhs -p n.v) and backflow stabilisation beta rho (w.n)_- u.v. 16 x 16 node-major block
+// of the 4 face nodes, 4 dofs each.
+constexpr int face_dofs = nodes_per_quad * dofs_per_node;
+struct FaceSystem {
+  std::array<double, face_dofs * face_dofs> matrix;
+  std::array<double, face_dofs> rhs;
+};
+void assemble_neumann_face(const std::array<Vec3, nodes_per_quad>& x,
+                           const std::array<Vec3, nodes_per_quad>& u_prev, double pressure,
+                           double backflow_beta, double density, FaceSystem& out);
+
+// Scalar Q1 mass matrix of one hexahedron (tests: it sums to the volume).
+std::array<double, 64> hex_mass_matrix(const std::array<Vec3, nodes_per_hex>& x);
+
+}  // namespace pulmo::fsi::kernels

@@ -1,0 +1,90 @@
+#include "solver/fsi/riis/immersed_surface.hpp"
+
+#include <cmath>
+
+#include <Eigen/Geometry>
+
+namespace pulmo::fsi::riis {
+
+double smeared_delta(double phi, double eps) {
+  if (std::abs(phi) > eps) return 0.0;
+  return (1.0 + std::cos(M_PI * phi / eps)) / (2.0 * eps);
+}
+
+FlatDisc::FlatDisc(const Vec3& centre, const Vec3& normal, double radius, const Vec3& g)
+    : centre_(centre), normal_(normal.normalized()), g_(g), radius_(radius) {}
+
+std::array<double, 6> FlatDisc::bounding_box(double margin) const {
+  const Vec3 c = centre_ + c_ * g_;
+  std::array<double, 6> b;
+  for (int d = 0; d < 3; ++d) {
+    const double half = radius_ * std::sqrt(std::max(0.0, 1.0 - normal_[d] * normal_[d])) + margin;
+    b[2 * d] = c[d] - half;
+    b[2 * d + 1] = c[d] + half;
+  }
+  return b;
+}
+
+BandSample FlatDisc::evaluate(const Vec3& x, double eps) const {
+  BandSample s;
+  const Vec3 d = x - (centre_ + c_ * g_);
+  const double h = d.dot(normal_);
+  const Vec3 in_plane = d - h * normal_;
+  const double r = in_plane.norm();
+  const double dist = r <= radius_ ? std::abs(h) : std::hypot(r - radius_, h);
+  s.phi = h >= 0 ? dist : -dist;
+  s.in_band = std::abs(s.phi) <= eps;
+  s.normal = normal_;
+  s.g = g_;
+  return s;
+}
+
+#ifdef PULMO_HAVE_FSI_VALVE
+namespace {
+class ValveLibrarySurface : public ImmersedSurface {
+ public:
+  ValveLibrarySurface(const std::string& path, bool need_g)
+      : surface_(valve::read_valve_surface(path, need_g)), level_set_(surface_) {
+    double area = 0;
+    Vec3 n = Vec3::Zero(), c = Vec3::Zero();
+    for (const auto& t : surface_.triangles) {
+      const Vec3& a = surface_.closed_points[t[0]];
+      const Vec3& b = surface_.closed_points[t[1]];
+      const Vec3& d = surface_.closed_points[t[2]];
+      const Vec3 an = 0.5 * (b - a).cross(d - a);
+      n += an;
+      area += an.norm();
+      c += an.norm() * (a + b + d) / 3.0;
+    }
+    mean_normal_ = n.norm() > 0 ? Vec3(n / n.norm()) : Vec3::Zero();
+    centroid_ = area > 0 ? Vec3(c / area) : Vec3::Zero();
+    level_set_.update(0.0);
+  }
+  void update(double c) override { level_set_.update(c); }
+  std::array<double, 6> bounding_box(double margin) const override { return level_set_.bounding_box(margin); }
+  BandSample evaluate(const Vec3& x, double eps) const override { return level_set_.evaluate(x, eps); }
+  Vec3 mean_normal() const override { return mean_normal_; }
+  Vec3 centroid() const override { return centroid_; }
+  std::string source() const override { return surface_.source; }
+
+ private:
+  valve::ValveSurface surface_;
+  valve::ValveLevelSet level_set_;
+  Vec3 mean_normal_, centroid_;
+};
+}  // namespace
+
+bool have_valve_library() { return true; }
+std::unique_ptr<ImmersedSurface> load_valve_surface(const std::string& path, bool need_opening_field) {
+  return std::make_unique<ValveLibrarySurface>(path, need_opening_field);
+}
+#else
+bool have_valve_library() { return false; }
+std::unique_ptr<ImmersedSurface> load_valve_surface(const std::string& path, bool) {
+  throw InputError("pulmo-fsi: '" + path +
+                   "': this pulmo-fsi was built without the valve library (solver/fsi/valve), so it cannot "
+                   "read a valve surface");
+}
+#endif
+
+}  // namespace pulmo::fsi::riis

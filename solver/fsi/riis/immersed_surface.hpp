@@ -1,0 +1,56 @@
+// What the RIIS terms need from an immersed valve surface: its narrow-band signed
+// distance, normal and opening field at a point, for the current opening coefficient.
+// Two implementations: the valve library's ValveLevelSet on a triangulated valve.vtp
+// (solver/fsi/valve, owned by the valve area), and an analytic flat disc (tests, and a
+// check of the resistive terms that needs no valve file).
+#pragma once
+#include <array>
+#include <memory>
+#include <string>
+
+#include "solver/fsi/fsi_types.hpp"
+#include "solver/fsi/valve/valve_geometry.hpp"
+
+namespace pulmo::fsi::riis {
+
+using valve::BandSample;
+
+class ImmersedSurface {
+ public:
+  virtual ~ImmersedSurface() = default;
+  virtual void update(double c) = 0;  // move to closed + c g
+  virtual std::array<double, 6> bounding_box(double margin) const = 0;
+  virtual BandSample evaluate(const Vec3& x, double eps) const = 0;
+  // Area-weighted mean of the oriented normal and the centroid of the closed surface.
+  virtual Vec3 mean_normal() const = 0;
+  virtual Vec3 centroid() const = 0;
+  virtual std::string source() const = 0;
+};
+
+// A flat disc of radius `radius` through `centre` with unit normal `normal` (downstream),
+// opening field g constant. phi = (x - centre).n over the disc; past its rim |phi| is the
+// distance to the rim with the sign of (x - centre).n, as for the leaflets' free edge.
+class FlatDisc : public ImmersedSurface {
+ public:
+  FlatDisc(const Vec3& centre, const Vec3& normal, double radius, const Vec3& g);
+  void update(double c) override { c_ = c; }
+  std::array<double, 6> bounding_box(double margin) const override;
+  BandSample evaluate(const Vec3& x, double eps) const override;
+  Vec3 mean_normal() const override { return normal_; }
+  Vec3 centroid() const override { return centre_; }
+  std::string source() const override { return "flat disc"; }
+
+ private:
+  Vec3 centre_, normal_, g_;
+  double radius_, c_ = 0;
+};
+
+// True when the valve library (solver/fsi/valve) was built into this pulmo-fsi.
+bool have_valve_library();
+// A valve.vtp through the valve library; InputError if the library is not built in.
+std::unique_ptr<ImmersedSurface> load_valve_surface(const std::string& path, bool need_opening_field);
+
+// Smeared Dirac delta of half-thickness eps (thesis eq. 2.4) [1/m].
+double smeared_delta(double phi, double eps);
+
+}  // namespace pulmo::fsi::riis

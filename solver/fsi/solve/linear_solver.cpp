@@ -1,0 +1,117 @@
+#include "solver/fsi/solve/linear_solver.hpp"
+
+#include <sstream>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "solver/fsi/petsc_check.hpp"
+
+namespace pulmo::fsi::solve {
+
+void declare_parameters(Parameters& prm) {
+  prm.integer("linear solver/max iterations", 1000, "GMRES iteration limit (thesis 4.1)", 1, 100000)
+      .real("linear solver/relative tolerance", 1e-5, "", "GMRES relative residual tolerance (thesis 4.1)", 1e-16,
+            0.5)
+      .real("linear solver/absolute tolerance", 1e-50, "", "GMRES absolute residual tolerance", 0.0)
+      .integer("linear solver/gmres restart", 200, "GMRES restart length", 1, 10000)
+      .selection("linear solver/schur factorisation", "full", {"full", "lower", "upper", "diag"},
+                 "PCFIELDSPLIT Schur factorisation of the SIMPLE preconditioner")
+      .text("linear solver/petsc options", "",
+            "more PETSc options, e.g. '-ksp_monitor -fieldsplit_1_pc_hypre_boomeramg_strong_threshold 0.5'; the "
+            "command line overrides them")
+      .boolean("linear solver/fail on no convergence", false,
+               "stop with exit 3 when GMRES reaches the iteration limit (otherwise a warning)");
+}
+
+namespace {
+void insert_unless_set(const std::string& name, const std::string& value) {
+  PetscBool set = PETSC_FALSE;
+  PULMO_PETSC(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set));
+  if (!set) PULMO_PETSC(PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()));
+}
+
+// "-a 1 -b -c x" -> {(-a, 1), (-b, ""), (-c, x)}
+std::vector<std::pair<std::string, std::string>> parse_options(const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::istringstream ss(text);
+  std::string tok;
+  while (ss >> tok) {
+    if (tok.size() > 1 && tok[0] == '-' && !(std::isdigit(static_cast<unsigned char>(tok[1])) || tok[1] == '.'))
+      out.push_back({tok, ""});
+    else if (!out.empty() && out.back().second.empty())
+      out.back().second = tok;
+    else
+      throw InputError(fmt::format("PETSc options '{}': value '{}' follows no option name", text, tok));
+  }
+  return out;
+}
+}  // namespace
+
+void insert_petsc_options(const Parameters& prm, const std::string& command_line_options) {
+  // The command line first: what it sets wins.
+  for (const auto& [name, value] : parse_options(command_line_options))
+    PULMO_PETSC(PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()));
+  for (const auto& [name, value] : parse_options(prm.get_text("linear solver/petsc options")))
+    insert_unless_set(name, value);
+  insert_unless_set("-ksp_type", "gmres");
+  insert_unless_set("-ksp_gmres_restart", std::to_string(prm.get_int("linear solver/gmres restart")));
+  insert_unless_set("-ksp_max_it", std::to_string(prm.get_int("linear solver/max iterations")));
+  insert_unless_set("-ksp_rtol", fmt::format("{:.17g}", prm.get_real("linear solver/relative tolerance")));
+  insert_unless_set("-ksp_atol", fmt::format("{:.17g}", prm.get_real("linear solver/absolute tolerance")));
+  insert_unless_set("-pc_type", "fieldsplit");
+  insert_unless_set("-pc_fieldsplit_type", "schur");
+  insert_unless_set("-pc_fieldsplit_schur_fact_type", prm.get_text("linear solver/schur factorisation"));
+  insert_unless_set("-pc_fieldsplit_schur_precondition", "selfp");
+  insert_unless_set("-fieldsplit_0_ksp_type", "preonly");
+  insert_unless_set("-fieldsplit_0_pc_type", "jacobi");
+  insert_unless_set("-fieldsplit_1_ksp_type", "preonly");
+  insert_unless_set("-fieldsplit_1_pc_type", "hypre");
+  insert_unless_set("-fieldsplit_1_pc_hypre_type", "boomeramg");
+}
+
+LinearSolver::LinearSolver(const dofs::DofMap& dofs, const Parameters&) {
+  PULMO_PETSC(KSPCreate(dofs.comm(), &ksp_));
+  dofs.field_index_sets(velocity_, pressure_);
+}
+
+LinearSolver::~LinearSolver() {
+  KSPDestroy(&ksp_);
+  ISDestroy(&velocity_);
+  ISDestroy(&pressure_);
+}
+
+LinearSolver::Result LinearSolver::solve(Mat a, Vec b, Vec x) {
+  Result r;
+  double t0 = MPI_Wtime();
+  PULMO_PETSC(KSPSetOperators(ksp_, a, a));
+  if (!configured_) {
+    PULMO_PETSC(KSPSetInitialGuessNonzero(ksp_, PETSC_TRUE));
+    PULMO_PETSC(KSPSetFromOptions(ksp_));
+    // The splits after the options: PCFieldSplitSetIS acts only once the type is fieldsplit.
+    PC pc;
+    PULMO_PETSC(KSPGetPC(ksp_, &pc));
+    PetscBool fieldsplit = PETSC_FALSE;
+    PULMO_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(pc), PCFIELDSPLIT, &fieldsplit));
+    if (fieldsplit) {
+      PULMO_PETSC(PCFieldSplitSetIS(pc, "0", velocity_));
+      PULMO_PETSC(PCFieldSplitSetIS(pc, "1", pressure_));
+    }
+    configured_ = true;
+  }
+  PULMO_PETSC(KSPSetUp(ksp_));
+  double t1 = MPI_Wtime();
+  PULMO_PETSC(KSPSolve(ksp_, b, x));
+  r.setup_s = t1 - t0;
+  r.solve_s = MPI_Wtime() - t1;
+  PetscInt its = 0;
+  PULMO_PETSC(KSPGetIterationNumber(ksp_, &its));
+  KSPConvergedReason reason;
+  PULMO_PETSC(KSPGetConvergedReason(ksp_, &reason));
+  r.iterations = static_cast<int>(its);
+  r.converged = reason > 0;
+  r.reason = KSPConvergedReasons[reason];
+  return r;
+}
+
+}  // namespace pulmo::fsi::solve

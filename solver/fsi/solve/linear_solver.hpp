@@ -1,0 +1,46 @@
+// The linear solve of every step, set up in one place: GMRES (at most 1000 iterations,
+// relative tolerance 1e-5 by default, thesis 4.1) with the SIMPLE preconditioner of
+// Deparis, Grandperrin and Quarteroni (2014) as PETSc's PCFIELDSPLIT: a Schur
+// factorisation (full by default; lower/upper selectable) whose velocity block is
+// D = diag(F) (fieldsplit_0: preonly + jacobi) and whose Schur complement is approximated
+// by selfp, Sigma22 + B D^-1 B^T, solved by one hypre BoomerAMG cycle (fieldsplit_1).
+// Precedence of options: these defaults < the parameter file's 'linear solver/petsc
+// options' < the command line (options after the stage's own, e.g. -ksp_monitor).
+#pragma once
+#include <petscksp.h>
+
+#include <string>
+
+#include "pipeline/params.hpp"
+#include "solver/fsi/dofs/dof_map.hpp"
+
+namespace pulmo::fsi::solve {
+
+void declare_parameters(Parameters& prm);
+
+// Inserts the default and parameter-file options into PETSc's database without
+// overriding what the command line already set. Call after PetscInitialize.
+void insert_petsc_options(const Parameters& prm, const std::string& command_line_options);
+
+class LinearSolver {
+ public:
+  LinearSolver(const dofs::DofMap& dofs, const Parameters& prm);
+  ~LinearSolver();
+  LinearSolver(const LinearSolver&) = delete;
+  LinearSolver& operator=(const LinearSolver&) = delete;
+  struct Result {
+    int iterations = 0;
+    bool converged = false;
+    std::string reason;
+    double setup_s = 0, solve_s = 0;
+  };
+  // Solves A x = b with x as the initial guess. Collective.
+  Result solve(Mat a, Vec b, Vec x);
+
+ private:
+  KSP ksp_ = nullptr;
+  IS velocity_ = nullptr, pressure_ = nullptr;
+  bool configured_ = false;
+};
+
+}  // namespace pulmo::fsi::solve

@@ -1,0 +1,413 @@
+#include "solver/fsi/time/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "pipeline/log.hpp"
+#include "pipeline/tags.hpp"
+#include "solver/fsi/fsi_parameters.hpp"
+#include "solver/fsi/petsc_check.hpp"
+
+namespace pulmo::fsi::time {
+namespace {
+
+double allreduce(MPI_Comm comm, double v, MPI_Op op) {
+  double r = 0;
+  MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, op, comm);
+  return r;
+}
+
+// The boundary the blood comes from: one named "inlet", else tag 2, else the first
+// velocity or flow boundary.
+int upstream_boundary(const mesh::HexMesh& mesh, const bc::BoundaryConditions& bcs) {
+  for (const auto& b : bcs.boundaries())
+    if (b.name == "inlet") return b.tag;
+  for (const auto& b : bcs.boundaries())
+    if (b.tag == tag_inlet && b.kind != bc::Kind::wall) return b.tag;
+  for (const auto& b : bcs.boundaries())
+    if (b.kind == bc::Kind::flow || b.kind == bc::Kind::velocity) return b.tag;
+  return -1;
+}
+
+struct StepTimes {
+  double assembly = 0, level_set = 0, setup = 0, solve = 0, output = 0, total = 0;
+};
+
+}  // namespace
+
+Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in)
+    : comm_(comm), prm_(prm), mesh_(std::move(in.mesh)), valve_files_(std::move(in.valve_files)) {
+  coefficients_ = fluid_coefficients(prm);
+  t0_ = prm.get_real("time/start time");
+  dt_ = prm.get_real("time/time step");
+  const double t_end = prm.get_real("time/end time");
+  n_steps_ = std::lround((t_end - t0_) / dt_);
+  require_input(n_steps_ >= 1, fmt::format("parameters 'time/start time' ({} s), 'time/end time' ({} s) and "
+                                           "'time/time step' ({} s) give no time step",
+                                           t0_, t_end, dt_));
+  const double t_last = t0_ + n_steps_ * dt_;
+  log::info("pulmo-fsi: mesh '{}': {} hexahedra, {} nodes, {} unknowns, length unit m", mesh_.source,
+            mesh_.n_cells(), mesh_.n_nodes(), 4 * mesh_.n_nodes());
+  // 1. Boundary conditions first: a bad parameter file should fail before partitioning.
+  bcs_ = std::make_unique<bc::BoundaryConditions>(prm, mesh_, in.bc_table, t0_, t_last);
+  upstream_tag_ = upstream_boundary(mesh_, *bcs_);
+  // 2. Partition and local view, dofs.
+  const auto part = mesh::partition_cells(comm, mesh_);
+  local_ = mesh::distribute(comm, mesh_, part);
+  dofs_ = std::make_unique<dofs::DofMap>(comm, local_);
+  // 3. Valve.
+  motion_ = std::make_unique<riis::ValveMotion>(prm);
+  if (motion_->mode() == riis::ValveMotion::Mode::none) in.surfaces.clear();
+  require_input(motion_->mode() == riis::ValveMotion::Mode::none || !in.surfaces.empty(),
+                fmt::format("parameter 'valve/motion' = {} needs a valve surface (--valve valve.vtp), or set it to "
+                            "none",
+                            prm.get_text("valve/motion")));
+  riis::BandParameters bp;
+  bp.resistance = prm.get_real("valve/resistance");
+  bp.half_thickness = prm.get_real("valve/half thickness");
+  bp.velocity_fraction = prm.get_real("valve/velocity fraction");
+  band_ = std::make_unique<riis::ValveBand>(local_, std::move(in.surfaces), bp);
+  // 4. State: at rest, or from a checkpoint.
+  x_ = dofs_->create_ghosted_vector();
+  x_prev_ = dofs_->create_ghosted_vector();
+  valve_.c = motion_->mode() == riis::ValveMotion::Mode::full_fsi ? prm.get_real("valve/initial opening")
+                                                                  : motion_->prescribed(t0_);
+  if (motion_->mode() == riis::ValveMotion::Mode::none) valve_.c = 0;
+  valve_.c_previous = valve_.c;
+  t_ = t0_;
+  if (!in.restart_folder.empty()) {
+    const auto s = io::read_checkpoint(in.restart_folder, local_, x_);
+    require_input(std::abs(s.dt - dt_) <= 1e-12 * dt_ && std::abs(s.t0 - t0_) <= 1e-12 * std::max(1.0, t0_),
+                  fmt::format("--restart {}: the checkpoint ran with t0 = {} s, dt = {} s but the parameters say "
+                              "t0 = {} s, dt = {} s",
+                              in.restart_folder, s.t0, s.dt, t0_, dt_));
+    require_input(s.step < n_steps_, fmt::format("--restart {}: the checkpoint is at step {} (t = {} s), already at "
+                                                 "or past the end time",
+                                                 in.restart_folder, s.step, s.t));
+    step_ = s.step;
+    t_ = s.t;
+    valve_.c = s.c;
+    valve_.dc_dt = s.dc_dt;
+    valve_.c_previous = s.c_previous;
+    outputs_written_ = s.outputs_written;
+    restarted_ = true;
+    log::info("pulmo-fsi: restarting from '{}' at step {} (t = {} s)", in.restart_folder, step_, t_);
+  }
+  check_valves();
+  system_ = std::make_unique<assembly::FluidSystem>(local_, *dofs_, *bcs_);
+  solver_ = std::make_unique<solve::LinearSolver>(*dofs_, prm);
+  output_ = std::make_unique<io::RunOutput>(comm, in.output_folder, local_);
+}
+
+Simulation::~Simulation() {
+  VecDestroy(&x_);
+  VecDestroy(&x_prev_);
+}
+
+void Simulation::check_valves() {
+  if (band_->empty()) return;
+  const auto box = mesh::bounding_box(mesh_);
+  const double margin = 0.1 * std::hypot(box[1] - box[0], box[3] - box[2], box[5] - box[4]);
+  for (const auto& s : band_->surfaces()) {
+    const auto vb = s->bounding_box(0.0);
+    bool inside = true;
+    for (int d = 0; d < 3; ++d) inside = inside && vb[2 * d] >= box[2 * d] - margin && vb[2 * d + 1] <= box[2 * d + 1] + margin;
+    require_input(inside, fmt::format("valve '{}' lies outside the mesh '{}' (valve box [{:.4g}, {:.4g}] x [{:.4g}, "
+                                      "{:.4g}] x [{:.4g}, {:.4g}] m, mesh box [{:.4g}, {:.4g}] x [{:.4g}, {:.4g}] x "
+                                      "[{:.4g}, {:.4g}] m); is it in the mesh's frame and in metres?",
+                                      s->source(), mesh_.source, vb[0], vb[1], vb[2], vb[3], vb[4], vb[5], box[0],
+                                      box[1], box[2], box[3], box[4], box[5]));
+    if (upstream_tag_ >= 0) {
+      const Vec3 from_inlet = s->centroid() - bcs_->boundary(upstream_tag_).centroid;
+      require_input(s->mean_normal().dot(from_inlet) > 0,
+                    fmt::format("valve '{}': its normals point upstream (towards '{}'); Pulmo's valve normals point "
+                                "downstream (pipeline/README.md): flip the triangles' orientation",
+                                s->source(), bcs_->boundary(upstream_tag_).name));
+    }
+  }
+  band_->update(motion_->geometric_opening(valve_.c), true, 0.0);
+  const double cells = allreduce(comm_, static_cast<double>(band_->cells_in_band()), MPI_SUM);
+  require_input(cells > 0, fmt::format("the valve band (|phi| <= eps = {} m) meets no cell of the mesh '{}': the valve "
+                                       "lies outside the mesh",
+                                       band_->parameters().half_thickness, mesh_.source));
+  log::info("pulmo-fsi: valve band of the closed valve: {} cells", static_cast<long>(cells));
+}
+
+riis::ValveIntegrals Simulation::valve_integrals() const {
+  // Algorithm 1, step 1: the integrals of eq. 2.9 at the band's Gauss points from u^{n-1},
+  // p^{n-1} and the surface of step n-1 (thesis eqs. 2.13, 2.14), summed over ranks.
+  riis::ValveIntegrals in;
+#ifdef PULMO_HAVE_FSI_VALVE
+  const bool pressure_only = prm_.get_text("valve/fluid stress") == "pressure";
+  valve::ValveIntegralParameters vp;
+  vp.eps = band_->parameters().half_thickness;
+  vp.blood_density = coefficients_.density;
+  vp.density_scaling = prm_.get_real("valve/density factor");
+  vp.initial_curvature = prm_.get_real("valve/initial curvature term");
+  valve::ValveIntegrals sums;
+  dofs::GhostedArray x(x_, true);
+  const auto& quad = kernels::hex_gauss_2x2x2();
+  std::set<std::pair<LocalIndex, int>> seen;  // a Gauss point near two surfaces is one point
+  for (const auto& s : band_->samples()) {
+    if (!seen.insert({s.cell, s.q}).second) continue;
+    const auto& cell = local_.cells[s.cell];
+    std::array<Vec3, 8> pts;
+    for (int a = 0; a < 8; ++a) pts[a] = local_.points[cell[a]];
+    const auto geo = kernels::hex_geometry(pts, quad[s.q].xi);
+    for (const auto& surface : band_->surfaces()) {
+      const auto sample = surface->evaluate(geo.x, vp.eps);
+      if (!sample.in_band) continue;
+      double p = 0;
+      kernels::Mat3 grad_u = kernels::Mat3::Zero();
+      for (int a = 0; a < 8; ++a) {
+        p += geo.n[a] * x.pressure(cell[a]);
+        grad_u += x.velocity(cell[a]) * geo.grad_n[a].transpose();
+      }
+      const double snn = pressure_only ? -p : valve::normal_stress(grad_u, p, coefficients_.viscosity, sample.normal);
+      valve::accumulate_valve_integrals(sample, geo.det_j * quad[s.q].weight, snn, vp, sums);
+    }
+  }
+  double local[5] = {sums.fluid, sums.elastic, sums.mass, sums.mass_scale, sums.area}, global[5];
+  MPI_Allreduce(local, global, 5, MPI_DOUBLE, MPI_SUM, comm_);
+  sums.fluid = global[0];
+  sums.elastic = global[1];
+  sums.mass = global[2];
+  sums.mass_scale = global[3];
+  sums.area = global[4];
+  valve::check_valve_mass(sums, valve_files_.empty() ? std::string("valve") : valve_files_.front());
+  in.fluid = sums.fluid;
+  in.elastic = sums.elastic;
+  in.mass = sums.mass;
+#endif
+  return in;
+}
+
+void Simulation::check_solution(long step, double t) {
+  // A collective decision: every rank learns the worst value and where it is, so all
+  // ranks stop together and nobody waits in a collective call.
+  const PetscScalar* x = nullptr;
+  PULMO_PETSC(VecGetArrayRead(x_, &x));
+  struct {
+    double value;
+    int rank;
+  } mine{0.0, local_.rank}, worst{0, 0};
+  LocalIndex where = 0;
+  for (LocalIndex l = 0; l < local_.n_owned; ++l) {
+    const Vec3 u(x[4 * l], x[4 * l + 1], x[4 * l + 2]);
+    double m = u.norm();
+    if (!std::isfinite(m) || !std::isfinite(x[4 * l + 3])) m = std::numeric_limits<double>::infinity();
+    if (m > mine.value) {
+      mine.value = m;
+      where = l;
+    }
+  }
+  PULMO_PETSC(VecRestoreArrayRead(x_, &x));
+  MPI_Allreduce(&mine, &worst, 1, MPI_DOUBLE_INT, MPI_MAXLOC, comm_);
+  max_velocity_ = worst.value;
+  const double bound = prm_.get_real("output/max velocity");
+  if (worst.value <= bound) return;
+  double loc[3] = {0, 0, 0};
+  if (local_.rank == worst.rank && local_.n_owned > 0)
+    for (int d = 0; d < 3; ++d) loc[d] = local_.points[where][d];
+  MPI_Bcast(loc, 3, MPI_DOUBLE, worst.rank, comm_);
+  // Save the last good state (step n-1) before stopping.
+  std::swap(x_, x_prev_);
+  auto s = checkpoint_state();
+  s.step = step - 1;
+  s.t = t - dt_;
+  s.c = valve_.c_previous;
+  io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, s);
+  std::swap(x_, x_prev_);
+  throw NumericalError(fmt::format("step {} (t = {:.6g} s): {} at x = ({:.4g}, {:.4g}, {:.4g}) m (bound 'output/max "
+                                   "velocity' = {} m/s); the last good state (step {}) is in {}/checkpoint",
+                                   step, t, std::isfinite(worst.value) ? fmt::format("|u| = {:.4g} m/s", worst.value)
+                                                                       : std::string("NaN or Inf in the solution"),
+                                   loc[0], loc[1], loc[2], bound, step - 1, output_->folder()));
+}
+
+io::CheckpointState Simulation::checkpoint_state() const {
+  io::CheckpointState s;
+  s.t = t_;
+  s.dt = dt_;
+  s.t0 = t0_;
+  s.step = step_;
+  s.c = valve_.c;
+  s.dc_dt = valve_.dc_dt;
+  s.c_previous = valve_.c_previous;
+  s.outputs_written = outputs_written_;
+  s.n_nodes = mesh_.n_nodes();
+  s.n_cells = mesh_.n_cells();
+  return s;
+}
+
+void Simulation::write_outputs(long step, double t) {
+  std::vector<double> phi, delta;
+  const bool valves = !band_->empty();
+  if (valves && prm_.get_bool("output/level set")) band_->node_fields(phi, delta);
+  output_->write_fields(step, t, x_, phi, delta);
+  if (!valve_files_.empty())
+    output_->write_valves(step, valve_files_, motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c));
+  ++outputs_written_;
+}
+
+std::vector<double> Simulation::solution() const { return io::gather_solution(comm_, local_, x_); }
+
+nlohmann::json Simulation::run() {
+  const double wall_start = MPI_Wtime();
+  const long every = prm_.get_int("output/every"), checkpoint_every = prm_.get_int("output/checkpoint every");
+  const bool fail_on_its = prm_.get_bool("linear solver/fail on no convergence");
+  const bool full_fsi = motion_->needs_integrals();
+  // Monitor columns (pipeline/README.md).
+  std::vector<std::string> columns = {"t", "c", "dc_dt"};
+  for (const auto& b : bcs_->boundaries()) columns.push_back("Q_" + b.name);
+  for (const auto& b : bcs_->boundaries()) columns.push_back("p_" + b.name);
+  columns.push_back("u_max");
+  for (const char* c : {"krylov_its", "step_s", "assembly_s", "level_set_s", "pc_setup_s", "solve_s", "output_s"})
+    columns.push_back(c);
+  if (full_fsi)
+    for (const char* c : {"ode_fluid", "ode_elastic", "ode_mass", "ode_rhs"}) columns.push_back(c);
+  if (!restarted_) write_outputs(0, t_);
+  StepTimes total;
+  long total_its = 0, steps_done = 0, level_set_updates = 0;
+  int max_its = 0;
+  nlohmann::json events = nlohmann::json::array();
+  double last_jump = 0;
+  nlohmann::json last_boundaries = nlohmann::json::object();
+  std::unique_ptr<log::Progress> progress;
+  if (prm_.get_bool("output/progress")) progress = std::make_unique<log::Progress>("time steps", n_steps_ - step_);
+  while (step_ < n_steps_) {
+    const double step_start = MPI_Wtime();
+    StepTimes st;
+    const long n = step_ + 1;
+    const double t_prev = t_, t = t0_ + n * dt_;
+    // Algorithm 1, steps 1-2.
+    riis::ValveIntegrals integrals;
+    if (full_fsi) integrals = valve_integrals();
+    const riis::ValveState before = valve_;
+    valve_ = motion_->advance(valve_, t_prev, dt_, integrals);
+    // Valve events: c leaves a bound, reaches the other.
+    if (!band_->empty()) {
+      if (before.c <= 0 && valve_.c > 0) events.push_back({{"kind", "opening"}, {"start", t_prev}, {"jump_at_start_Pa", last_jump}});
+      if (before.c >= 1 && valve_.c < 1) events.push_back({{"kind", "closing"}, {"start", t_prev}, {"jump_at_start_Pa", last_jump}});
+      if (!events.empty() && !events.back().contains("end")) {
+        const bool opening = events.back()["kind"] == "opening";
+        if ((opening && valve_.c >= 1) || (!opening && valve_.c <= 0)) events.back()["end"] = t;
+      }
+    }
+    // Step 3: move the surface, update the level set.
+    double t1 = MPI_Wtime();
+    if (band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c), valve_.dc_dt))
+      ++level_set_updates;
+    st.level_set = MPI_Wtime() - t1;
+    // Step 4: assemble and solve.
+    PULMO_PETSC(VecCopy(x_, x_prev_));
+    t1 = MPI_Wtime();
+    system_->assemble(t, x_prev_, coefficients_, band_->empty() ? nullptr : band_.get(), x_);
+    st.assembly = MPI_Wtime() - t1;
+    const auto r = solver_->solve(system_->matrix(), system_->rhs(), x_);
+    st.setup = r.setup_s;
+    st.solve = r.solve_s;
+    step_ = n;
+    t_ = t;
+    // Step 5: checks (collective), monitor, outputs.
+    check_solution(n, t);
+    if (!r.converged) {
+      if (fail_on_its || r.reason != "DIVERGED_ITS") {
+        std::swap(x_, x_prev_);
+        auto s = checkpoint_state();
+        s.step = n - 1;
+        s.t = t_prev;
+        s.c = before.c;
+        s.dc_dt = before.dc_dt;
+        s.c_previous = before.c_previous;
+        io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, s);
+        throw NumericalError(fmt::format("step {} (t = {:.6g} s): GMRES did not converge ({} after {} iterations); "
+                                         "the last good state (step {}) is in {}/checkpoint",
+                                         n, t, r.reason, r.iterations, n - 1, output_->folder()));
+      }
+      log::warning("step {} (t = {:.6g} s): GMRES stopped at its iteration limit ({} iterations)", n, t, r.iterations);
+    }
+    t1 = MPI_Wtime();
+    const auto measures = system_->measure_boundaries(x_);
+    if (upstream_tag_ >= 0) {
+      double down = 0, area = 0;
+      for (const auto& [tag, m] : measures)
+        if (tag != upstream_tag_ && !(bcs_->boundary(tag).kind == bc::Kind::wall)) {
+          down += m.mean_pressure * m.area;
+          area += m.area;
+        }
+      last_jump = measures.at(upstream_tag_).mean_pressure - (area > 0 ? down / area : 0.0);
+    }
+    for (const auto& b : bcs_->boundaries())
+      last_boundaries[b.name] = {{"flow_rate", measures.at(b.tag).flow_rate},
+                                 {"mean_pressure", measures.at(b.tag).mean_pressure}};
+    if (n % every == 0 || n == n_steps_) write_outputs(n, t);
+    if (n % checkpoint_every == 0 || n == n_steps_)
+      io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, checkpoint_state());
+    st.output = MPI_Wtime() - t1;
+    st.total = MPI_Wtime() - step_start;
+    std::vector<double> row = {t, valve_.c, valve_.dc_dt};
+    for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).flow_rate);
+    for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).mean_pressure);
+    row.push_back(max_velocity_);
+    row.insert(row.end(), {static_cast<double>(r.iterations), st.total, st.assembly, st.level_set, st.setup, st.solve,
+                           st.output});
+    if (full_fsi)
+      row.insert(row.end(), {integrals.fluid, integrals.elastic, integrals.mass, motion_->last_forcing()});
+    output_->monitor_row(columns, row);
+    total.assembly += st.assembly;
+    total.level_set += st.level_set;
+    total.setup += st.setup;
+    total.solve += st.solve;
+    total.output += st.output;
+    total.total += st.total;
+    total_its += r.iterations;
+    max_its = std::max(max_its, r.iterations);
+    ++steps_done;
+    if (progress) progress->step();
+  }
+  if (progress) progress->finish();
+  // Valve events as pipeline/README.md (summary.json) states them.
+  for (auto& e : events) {
+    const bool complete = e.contains("end");
+    e["complete"] = complete;
+    if (complete) {
+      e["duration"] = e["end"].get<double>() - e["start"].get<double>();
+    } else {
+      e["end"] = nullptr;
+      e["duration"] = nullptr;
+    }
+  }
+  const double wall = MPI_Wtime() - wall_start;
+  const double per = steps_done > 0 ? 1.0 / steps_done : 0.0;
+  nlohmann::json summary = {{"unit", "SI"},
+                            {"steps", step_},
+                            {"steps_this_run", steps_done},
+                            {"final_time", t_},
+                            {"wall_time_s", wall},
+                            {"ranks", local_.size},
+                            {"cells", mesh_.n_cells()},
+                            {"nodes", mesh_.n_nodes()},
+                            {"unknowns", 4 * mesh_.n_nodes()},
+                            {"valve_events", events},
+                            {"boundaries", last_boundaries},
+                            {"krylov_its_mean", static_cast<double>(total_its) * per},
+                            {"krylov_its_max", max_its},
+                            {"level_set_updates", level_set_updates},
+                            {"mean_step_s",
+                             {{"total", total.total * per},
+                              {"assembly", total.assembly * per},
+                              {"level_set", total.level_set * per},
+                              {"pc_setup", total.setup * per},
+                              {"solve", total.solve * per},
+                              {"output", total.output * per}}}};
+  output_->write_summary(summary);
+  log::info("pulmo-fsi: {} steps to t = {:.6g} s in {:.1f} s ({:.3f} s/step, {:.1f} GMRES iterations/step)", steps_done,
+            t_, wall, total.total * per, static_cast<double>(total_its) * per);
+  return summary;
+}
+
+}  // namespace pulmo::fsi::time

@@ -1,0 +1,77 @@
+// The time loop of pulmo-fsi (thesis Algorithm 1 and nothing else): for n = 1..N,
+//   1. the valve-ODE integrals from step n-1 (full-fsi mode only),
+//   2. c^n from the prescribed law or one RK4 step of the ODE,
+//   3. move the valve surfaces and update the narrow-band level set,
+//   4. assemble and solve the linear system of the BDF1 step,
+//   5. check the solution, write monitor, fields and checkpoints.
+// Set-up (partition, dofs, boundary conditions, input checks) happens in the
+// constructor, before any step. Collective over `comm`.
+#pragma once
+#include <petscvec.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "pipeline/params.hpp"
+#include "pipeline/table.hpp"
+#include "solver/fsi/assembly/fluid_system.hpp"
+#include "solver/fsi/io/checkpoint.hpp"
+#include "solver/fsi/io/run_output.hpp"
+#include "solver/fsi/riis/valve_motion.hpp"
+#include "solver/fsi/solve/linear_solver.hpp"
+
+namespace pulmo::fsi::time {
+
+struct SimulationInputs {
+  mesh::HexMesh mesh;
+  std::vector<std::unique_ptr<riis::ImmersedSurface>> surfaces;
+  std::vector<std::string> valve_files;  // for valve-NNNNNN.vtp output (may be empty)
+  const Table* bc_table = nullptr;
+  std::string output_folder;
+  std::string restart_folder;  // empty: start at rest
+};
+
+class Simulation {
+ public:
+  Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs inputs);
+  ~Simulation();
+  // Runs every step; returns the summary (also written to summary.json).
+  nlohmann::json run();
+  // The current solution in input order (u, v, w, p per node), on every rank.
+  std::vector<double> solution() const;
+  const mesh::HexMesh& global_mesh() const { return mesh_; }
+  const mesh::LocalMesh& local_mesh() const { return local_; }
+  long last_step() const { return step_; }
+
+ private:
+  void check_valves();
+  riis::ValveIntegrals valve_integrals() const;
+  void check_solution(long step, double t);
+  io::CheckpointState checkpoint_state() const;
+  void write_outputs(long step, double t);
+
+  MPI_Comm comm_;
+  const Parameters& prm_;
+  mesh::HexMesh mesh_;
+  mesh::LocalMesh local_;
+  std::unique_ptr<dofs::DofMap> dofs_;
+  std::unique_ptr<bc::BoundaryConditions> bcs_;
+  std::unique_ptr<riis::ValveBand> band_;
+  std::unique_ptr<riis::ValveMotion> motion_;
+  std::unique_ptr<assembly::FluidSystem> system_;
+  std::unique_ptr<solve::LinearSolver> solver_;
+  std::unique_ptr<io::RunOutput> output_;
+  std::vector<std::string> valve_files_;
+  kernels::FluidCoefficients coefficients_;
+  Vec x_ = nullptr, x_prev_ = nullptr;
+  riis::ValveState valve_;
+  double t0_ = 0, dt_ = 0, t_ = 0, max_velocity_ = 0;
+  long step_ = 0, n_steps_ = 0, outputs_written_ = 0;
+  int upstream_tag_ = -1;
+  bool restarted_ = false;
+};
+
+}  // namespace pulmo::fsi::time

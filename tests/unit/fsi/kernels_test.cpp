@@ -1,0 +1,129 @@
+// Element kernels of pulmo-fsi (solver/fsi/kernels): Q1 shape functions, the element map
+// on the unit reference cube, the metric tensor, the mass matrix, tau_M.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "solver/fsi/kernels/vms_element.hpp"
+
+using namespace pulmo::fsi;
+using namespace pulmo::fsi::kernels;
+
+namespace {
+std::array<Vec3, 8> box(double hx, double hy, double hz, const Vec3& origin = Vec3::Zero()) {
+  std::array<Vec3, 8> x;
+  for (int a = 0; a < 8; ++a) {
+    const Vec3 c = hex_corner(a);
+    x[a] = origin + Vec3(hx * c[0], hy * c[1], hz * c[2]);
+  }
+  return x;
+}
+}  // namespace
+
+TEST(FsiKernels, ShapeFunctionsPartitionUnityAndInterpolateLinears) {
+  for (const auto& xi : {Vec3(0.1, 0.7, 0.3), Vec3(0.5, 0.5, 0.5), Vec3(0.9, 0.05, 0.6)}) {
+    const auto n = hex_shape(xi);
+    const auto g = hex_shape_gradients(xi);
+    double sum = 0;
+    Vec3 gsum = Vec3::Zero(), interp = Vec3::Zero();
+    for (int a = 0; a < 8; ++a) {
+      sum += n[a];
+      gsum += g[a];
+      interp += n[a] * hex_corner(a);
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-14);
+    EXPECT_NEAR(gsum.norm(), 0.0, 1e-14);
+    EXPECT_NEAR((interp - xi).norm(), 0.0, 1e-14);
+  }
+  for (int a = 0; a < 8; ++a)
+    for (int b = 0; b < 8; ++b) EXPECT_NEAR(hex_shape(hex_corner(a))[b], a == b ? 1.0 : 0.0, 1e-15);
+}
+
+TEST(FsiKernels, ScaledCubeHasMetricIdentityOverHSquared) {
+  const double h = 0.003;
+  const auto geo = hex_geometry(box(h, h, h, Vec3(1, 2, 3)), Vec3(0.3, 0.6, 0.2));
+  EXPECT_NEAR(geo.det_j, h * h * h, 1e-20);
+  EXPECT_NEAR((geo.metric - Mat3::Identity() / (h * h)).norm() * h * h, 0.0, 1e-12);
+  EXPECT_NEAR(geo.metric_g.squaredNorm() * h * h, 3.0, 1e-12);
+}
+
+TEST(FsiKernels, MassMatrixSumsToVolume) {
+  // A sheared, non-affine hexahedron.
+  auto x = box(0.01, 0.02, 0.015);
+  x[6] += Vec3(0.002, -0.001, 0.003);
+  x[1] += Vec3(0.0, 0.001, 0.0);
+  const auto m = hex_mass_matrix(x);
+  double sum = 0;
+  for (double v : m) sum += v;
+  double volume = 0;
+  for (const auto& qp : hex_gauss_2x2x2()) volume += hex_geometry(x, qp.xi).det_j * qp.weight;
+  EXPECT_NEAR(sum, volume, 1e-15);
+  const auto mb = hex_mass_matrix(box(0.01, 0.02, 0.015));
+  double sb = 0;
+  for (double v : mb) sb += v;
+  EXPECT_NEAR(sb, 0.01 * 0.02 * 0.015, 1e-18);
+}
+
+TEST(FsiKernels, TauMIncludesEveryTerm) {
+  FluidCoefficients k;
+  k.density = 1000;
+  k.viscosity = 0.004;
+  k.dt = 1e-3;
+  const double h = 0.001;
+  const Mat3 g = Mat3::Identity() / (h * h);
+  const Vec3 w(0.5, 0, 0);
+  const double expected = 1.0 / std::sqrt(1e6 / 1e-6 + 1e6 * 0.25 / (h * h) + 30 * 16e-6 * 3 / std::pow(h, 4) + 4e12);
+  EXPECT_NEAR(tau_m(k, w, g, 2e6) / expected, 1.0, 1e-12);
+}
+
+TEST(FsiKernels, StokesElementAnnihilatesConstantsAndPressureRowsSignCorrect) {
+  // A constant velocity field has no viscous or divergence residual: with rho/dt removed
+  // (tiny density), K applied to a constant velocity is ~0 in every row.
+  FluidCoefficients k;
+  k.density = 1e-12;
+  k.viscosity = 1.0;
+  k.dt = 1.0;
+  ElementSystem es;
+  std::array<Vec3, 8> u;
+  u.fill(Vec3::Zero());
+  assemble_vms_element(box(0.01, 0.01, 0.01), u, k, nullptr, es);
+  std::array<double, element_dofs> v{};
+  for (int a = 0; a < 8; ++a) v[4 * a] = 1.0;  // u = (1, 0, 0)
+  for (int r = 0; r < element_dofs; ++r) {
+    double s = 0;
+    for (int c = 0; c < element_dofs; ++c) s += es.matrix[r * element_dofs + c] * v[c];
+    EXPECT_NEAR(s, 0.0, 1e-12) << "row " << r;
+  }
+  // The pressure-pressure block (PSPG) is positive: p = x gives a positive energy.
+  double energy = 0;
+  std::array<double, element_dofs> p{};
+  const auto x = box(0.01, 0.01, 0.01);
+  for (int a = 0; a < 8; ++a) p[4 * a + 3] = x[a][0];
+  for (int r = 0; r < element_dofs; ++r)
+    for (int c = 0; c < element_dofs; ++c)
+      if (r % 4 == 3 && c % 4 == 3) energy += p[r] * es.matrix[r * element_dofs + c] * p[c];
+  EXPECT_GT(energy, 0.0);
+}
+
+TEST(FsiKernels, NeumannFaceTractionIsMinusPressureTimesOutwardNormal) {
+  std::array<Vec3, 4> x = {Vec3(0, 0, 0), Vec3(0.02, 0, 0), Vec3(0.02, 0.01, 0), Vec3(0, 0.01, 0)};  // normal +z
+  std::array<Vec3, 4> u;
+  u.fill(Vec3::Zero());
+  FaceSystem fs;
+  assemble_neumann_face(x, u, 100.0, 1.0, 1000.0, fs);
+  double fz = 0;
+  for (int a = 0; a < 4; ++a) fz += fs.rhs[4 * a + 2];
+  EXPECT_NEAR(fz, -100.0 * 0.02 * 0.01, 1e-12);
+  // Backflow (u.n < 0) adds beta rho |u.n| to the velocity block; outflow adds nothing.
+  for (auto& v : u) v = Vec3(0, 0, -0.5);
+  assemble_neumann_face(x, u, 0.0, 1.0, 1000.0, fs);
+  double sum = 0;
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b) sum += fs.matrix[(4 * a) * face_dofs + 4 * b];
+  EXPECT_NEAR(sum, 1000.0 * 0.5 * 0.02 * 0.01, 1e-12);
+  for (auto& v : u) v = Vec3(0, 0, 0.5);
+  assemble_neumann_face(x, u, 0.0, 1.0, 1000.0, fs);
+  sum = 0;
+  for (double v : fs.matrix) sum += std::abs(v);
+  EXPECT_EQ(sum, 0.0);
+}

@@ -1,0 +1,47 @@
+#include "support/run_case.hpp"
+
+#include <petscsys.h>
+
+#include <filesystem>
+
+#include "pipeline/log.hpp"
+#include "solver/fsi/fsi_parameters.hpp"
+#include "solver/fsi/solve/linear_solver.hpp"
+#include "solver/fsi/time/simulation.hpp"
+
+namespace pulmo::fsi::testing {
+
+std::string scratch_folder(const std::string& name) {
+  const std::string dir = std::string(PULMO_BINARY_DIR) + "/tests/fsi-scratch/" + name;
+  int rank = 0, initialised = 0;
+  MPI_Initialized(&initialised);
+  if (initialised) MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  if (rank == 0) {
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+  }
+  if (initialised) MPI_Barrier(MPI_COMM_WORLD);
+  return dir;
+}
+
+CaseResult run_case(mesh::HexMesh mesh, const std::vector<std::string>& settings, const std::string& output,
+                    std::vector<std::unique_ptr<riis::ImmersedSurface>> surfaces, const std::string& petsc_options) {
+  Parameters prm;
+  declare_fsi_parameters(prm);
+  prm.set("output/progress", "false", "test");
+  for (const auto& s : settings) prm.set_assignment(s, "test");
+  PetscOptionsClear(nullptr);
+  solve::insert_petsc_options(prm, petsc_options);
+  log::set_level(log::Level::quiet);
+  time::SimulationInputs in;
+  in.mesh = std::move(mesh);
+  in.surfaces = std::move(surfaces);
+  in.output_folder = output;
+  time::Simulation sim(MPI_COMM_WORLD, prm, std::move(in));
+  CaseResult r;
+  r.summary = sim.run();
+  r.solution = sim.solution();
+  return r;
+}
+
+}  // namespace pulmo::fsi::testing

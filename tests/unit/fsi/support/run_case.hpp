@@ -1,0 +1,26 @@
+// Runs pulmo-fsi's Simulation in-process on a mesh built by the test (collective).
+#pragma once
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "solver/fsi/mesh/hex_mesh.hpp"
+#include "solver/fsi/riis/immersed_surface.hpp"
+
+namespace pulmo::fsi::testing {
+
+struct CaseResult {
+  std::vector<double> solution;  // u, v, w, p per node, input order
+  nlohmann::json summary;
+};
+
+// `settings`: "subsection/key=value" assignments over the defaults. PETSc's options are
+// cleared first, so each case starts from the solver defaults.
+CaseResult run_case(mesh::HexMesh mesh, const std::vector<std::string>& settings, const std::string& output,
+                    std::vector<std::unique_ptr<riis::ImmersedSurface>> surfaces = {},
+                    const std::string& petsc_options = "");
+
+std::string scratch_folder(const std::string& name);  // under the build tree, emptied
+
+}  // namespace pulmo::fsi::testing
