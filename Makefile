@@ -9,6 +9,9 @@
 #   make patient CASE=DIR [RES=demo|thesis] [NP=2]   a case through every stage, into runs/<case>/<RES>/
 #   make <stage> CASE=DIR [RES=...]                   one stage (and what it needs): circulation,
 #        surface, tetmesh, tet2hex, valve-place, valve-open, fsi, post
+#   make trial|cycle CASE=DIR [RES=...]   Scenario Trial (thesis 4.3) / a full beat (TAWSS, OSI)
+#   make sweep [SWEEP3D=1]   0D Table 4.1 study (3D on-off runs with SWEEP3D=1: hours)
+#   make calibrate           0D pulmo-thesis calibration against its targets
 BUILD ?= build
 JOBS ?= 2
 CTEST_JOBS ?= 2
@@ -17,11 +20,15 @@ export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM = 1
 export OMPI_MCA_rmaps_base_oversubscribe = 1
 
 .PHONY: deps build test validate bench demo golden-update clean configure
-STAGE_TARGETS := patient circulation surface tetmesh tet2hex valve-place valve-open fsi post
+STAGE_TARGETS := patient circulation surface tetmesh tet2hex valve-place valve-open fsi post \
+                 trial cycle sweep calibrate
 .PHONY: $(STAGE_TARGETS)
 CASE ?= data/cases/patient-a
 RES ?= demo
 NP ?= 2
+# VALVE=full-fsi: the valve ODE in the fsi stage; SWEEP3D=1: make sweep adds the 3D runs;
+# RUNS=DIR: where runs/<case>/<RES>/ goes.
+STAGE_VARS := $(foreach v,VALVE SWEEP3D RUNS,$(if $($(v)),$(v)=$($(v))))
 
 deps:
 	@bash pipeline/install-deps.sh
@@ -51,7 +58,7 @@ golden-update: build
 	bash tests/golden/run-golden.sh update $(STAGE) $(CURDIR)/tests/golden/$(STAGE)/$(CASE) $(CURDIR)/$(BUILD)/bin $(CURDIR)/$(BUILD)/golden-out/$(STAGE)/$(CASE)
 
 $(STAGE_TARGETS): build
-	$(MAKE) --no-print-directory -f pipeline/stages.mk BUILD=$(BUILD) CASE=$(CASE) RES=$(RES) NP=$(NP) $@
+	$(MAKE) --no-print-directory -f pipeline/stages.mk BUILD=$(BUILD) CASE=$(CASE) RES=$(RES) NP=$(NP) $(STAGE_VARS) $@
 
 clean:
 	rm -rf $(BUILD)

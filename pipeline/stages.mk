@@ -3,12 +3,14 @@
 #
 #   make -f pipeline/stages.mk patient CASE=data/cases/patient-a RES=demo NP=2
 #   make -f pipeline/stages.mk surface CASE=...        (one stage and what it needs)
+#   make -f pipeline/stages.mk trial|cycle|sweep|calibrate CASE=... RES=...
 #
 # A case folder holds the input surface (artery-open.stl, or SURFACE=... in case.mk),
 # landmarks.json and, optionally, parameter files. Each stage's parameter file is the first
 # that exists of: CASE/<stage>.<RES>.prm, CASE/<stage>.prm, data/defaults/<stage>.<RES>.prm,
 # data/defaults/<stage>.prm. CASE/case.mk may set the variables below (SURFACE,
-# SURFACE_UNIT, CIRC_PRESET, TEMPLATE). Outputs go to runs/<case>/<RES>/.
+# SURFACE_UNIT, CIRC_PRESET, TEMPLATE, FSI_PRESSURE). Outputs go to runs/<case>/<RES>/.
+# VALVE=full-fsi|instantaneous|... overrides the fsi parameter file's valve/motion.
 
 TOP := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST))/..)))
 BUILD ?= $(TOP)/build
@@ -16,17 +18,24 @@ BIN := $(abspath $(BUILD))/bin
 CASE ?= $(TOP)/data/cases/patient-a
 RES ?= demo
 NP ?= 2
+VALVE ?=
 CASE_DIR := $(abspath $(CASE))
 CASE_NAME := $(notdir $(CASE_DIR))
 RUNS ?= $(TOP)/runs
-RUN := $(RUNS)/$(CASE_NAME)/$(RES)
+RUN := $(abspath $(RUNS))/$(CASE_NAME)/$(RES)
 
 SURFACE := $(CASE_DIR)/artery-open.stl
 SURFACE_UNIT := mm
 LANDMARKS := $(CASE_DIR)/landmarks.json
 CIRC_PRESET := pulmo-thesis
 TEMPLATE := $(TOP)/data/valve/template.vtp
+# Pressure boundaries of the 3D run: empty means "inlet (tag 2): p_in, every outlet: p_out",
+# read from the surface stage's quality.json; a case.mk may give its own mapping.
+FSI_PRESSURE :=
 -include $(CASE_DIR)/case.mk
+
+# A run keeps going on a half-written output of a failed stage never: delete it.
+.DELETE_ON_ERROR:
 
 MPIRUN := OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np $(NP)
 XVFB := $(shell command -v xvfb-run >/dev/null && [ -z "$$DISPLAY" ] && echo xvfb-run -a)
@@ -35,9 +44,11 @@ XVFB := $(shell command -v xvfb-run >/dev/null && [ -z "$$DISPLAY" ] && echo xvf
 prm_of = $(firstword $(wildcard $(CASE_DIR)/$(1).$(RES).prm $(CASE_DIR)/$(1).prm \
            $(TOP)/data/defaults/$(1).$(RES).prm $(TOP)/data/defaults/$(1).prm))
 prm_flag = $(if $(call prm_of,$(1)),--prm $(call prm_of,$(1)))
-say = @echo "== [$(CASE_NAME)/$(RES)] $(1)"
+# say(text): a progress line with the wall-clock time, so each stage's duration shows.
+say = @echo "== [$(CASE_NAME)/$(RES) $$(date +%H:%M:%S)] $(1)"
 
-.PHONY: patient circulation surface tetmesh tet2hex valve-place valve-open fsi post
+.PHONY: patient circulation surface tetmesh tet2hex valve-place valve-open fsi post \
+        trial cycle sweep calibrate
 patient: $(RUN)/post/report.html
 	@echo "== [$(CASE_NAME)/$(RES)] done: report in $(RUN)/post/report.html"
 circulation: $(RUN)/circulation/bc.csv
@@ -53,40 +64,116 @@ $(RUN):
 	@mkdir -p $@
 
 $(RUN)/circulation/bc.csv: $(call prm_of,circulation) | $(RUN)
-	$(call say,circulation: 0D closed loop -> boundary pressures)
+	$(call say,circulation: 0D closed loop -> boundary pressures (thesis 2.6; 4.2))
 	$(BIN)/pulmo-circulation --preset $(CIRC_PRESET) $(call prm_flag,circulation) -o $(RUN)/circulation
 
 # The valve region (finest mesh) is the ring plane of the landmarks, converted to metres.
-VALVE_POINT = $(shell python3 -c "import json;d=json.load(open('$(LANDMARKS)'));s={'mm':1e-3,'cm':1e-2,'m':1}[d['unit']];print(','.join(str(s*v) for v in d['ring_plane']['point']))")
+# A broken landmarks file is left to pulmo-valve-place to diagnose: these print nothing.
+LANDMARK_PY = python3 -c "import json,sys;d=json.load(open(sys.argv[1]));s={'mm':1e-3,'cm':1e-2,'m':1}[d['unit']];r=d['ring_plane'];print(sys.argv[2]+'='+','.join(str(s*v if sys.argv[2]=='point' else v) for v in r[sys.argv[2]]))" $(LANDMARKS)
+valve_plane_flags = $$($(LANDMARK_PY) point 2>/dev/null | sed 's/^point=/--set remesh\/valve_point=/') \
+                    $$($(LANDMARK_PY) normal 2>/dev/null | sed 's/^normal=/--set remesh\/valve_normal=/')
 
-$(RUN)/surface.vtp: $(SURFACE) $(LANDMARKS) $(call prm_of,surface) | $(RUN)
-	$(call say,surface: repair + cap + tag + remesh)
+$(RUN)/surface.vtp: $(SURFACE) $(call prm_of,surface) | $(RUN)
+	$(call say,surface: repair + cap + tag + remesh (thesis 3.1))
 	$(BIN)/pulmo-surface -i $(SURFACE) --length-unit $(SURFACE_UNIT) $(call prm_flag,surface) \
-	  --set remesh/valve_point=$(VALVE_POINT) -o $@
+	  $(valve_plane_flags) -o $@
 
 $(RUN)/tet.vtu: $(RUN)/surface.vtp $(call prm_of,tetmesh)
-	$(call say,tetmesh: TetGen tetrahedra)
+	$(call say,tetmesh: TetGen tetrahedra (thesis 3.1))
 	$(BIN)/pulmo-tetmesh -i $< $(call prm_flag,tetmesh) -o $@
 
 $(RUN)/hex.vtu: $(RUN)/tet.vtu $(call prm_of,tet2hex)
-	$(call say,tet2hex: four hexahedra per tetrahedron)
+	$(call say,tet2hex: four hexahedra per tetrahedron (thesis 3.1))
 	$(BIN)/pulmo-tet2hex -i $< $(call prm_flag,tet2hex) -o $@
 
 $(RUN)/valve-closed.vtp: $(TEMPLATE) $(LANDMARKS) $(RUN)/surface.vtp $(call prm_of,valve-place)
-	$(call say,valve-place: ICP registration + rotation + resizing)
+	$(call say,valve-place: ICP registration + rotation + resizing (thesis 3.2.2))
 	$(BIN)/pulmo-valve-place --template $(TEMPLATE) --artery $(RUN)/surface.vtp \
 	  --landmarks $(LANDMARKS) $(call prm_flag,valve-place) -o $@
 
 $(RUN)/valve.vtp: $(RUN)/valve-closed.vtp $(TEMPLATE) $(RUN)/surface.vtp $(call prm_of,valve-open)
-	$(call say,valve-open: open configuration and opening field)
+	$(call say,valve-open: open configuration and opening field (thesis 3.2.3))
 	$(BIN)/pulmo-valve-open --valve $< --template $(TEMPLATE) --artery $(RUN)/surface.vtp \
 	  $(call prm_flag,valve-open) -o $@
 
-$(RUN)/fsi/summary.json: $(RUN)/hex.vtu $(RUN)/valve.vtp $(RUN)/circulation/bc.csv $(call prm_of,fsi)
-	$(call say,fsi: 3D-0D fluid-valve solver on $(NP) ranks)
-	$(MPIRUN) $(BIN)/pulmo-fsi --mesh $(RUN)/hex.vtu --valve $(RUN)/valve.vtp \
-	  --bc $(RUN)/circulation/bc.csv $(call prm_flag,fsi) -o $(RUN)/fsi
+# pressure_map: "inlet: p_in; outlet_1: p_out; ..." from the caps of the surface stage.
+PRESSURE_PY = python3 -c "import json,sys;c=json.load(open(sys.argv[1]))['caps'];print('; '.join(x['name']+(': p_in' if x['tag']==2 else ': p_out') for x in c))"
+pressure_map = $(if $(FSI_PRESSURE),$(FSI_PRESSURE),$$($(PRESSURE_PY) $(RUN)/surface.quality.json))
 
-$(RUN)/post/report.html: $(RUN)/fsi/summary.json $(RUN)/hex.vtu $(call prm_of,post)
-	$(call say,post: WSS + Q-criterion + pressure jumps + images + report)
-	$(XVFB) $(BIN)/pulmo-post --run $(RUN)/fsi --mesh $(RUN)/hex.vtu $(call prm_flag,post) -o $(RUN)/post
+# fsi_run(name, prm stage, folder): pulmo-fsi with the parameter file of <prm stage>.
+define fsi_run
+$(3)/summary.json: $(RUN)/hex.vtu $(RUN)/valve.vtp $(RUN)/circulation/bc.csv $(call prm_of,$(2))
+	$$(call say,$(1): 3D-0D fluid-valve solver on $(NP) ranks (thesis 2.5; 4.3-4.5))
+	rm -rf $(3)
+	$(MPIRUN) $(BIN)/pulmo-fsi --mesh $(RUN)/hex.vtu --valve $(RUN)/valve.vtp \
+	  --bc $(RUN)/circulation/bc.csv $(call prm_flag,$(2)) \
+	  --set "boundary conditions/pressure=$$(pressure_map)" \
+	  $(if $(filter fsi,$(1)),$(if $(VALVE),--set valve/motion=$(VALVE))) -o $(3)
+endef
+
+# post_run(name, fsi folder, post folder)
+define post_run
+$(3)/report.html: $(2)/summary.json $(RUN)/hex.vtu $(call prm_of,post)
+	$$(call say,$(1): WSS + Q-criterion + pressure jumps + images + report (thesis 4.3-4.5))
+	$(XVFB) $(BIN)/pulmo-post --run $(2) --mesh $(RUN)/hex.vtu $(call prm_flag,post) \
+	  --set "report/case=$(CASE_NAME) ($(RES))" -o $(3)
+endef
+
+$(eval $(call fsi_run,fsi,fsi,$(RUN)/fsi))
+$(eval $(call post_run,post,$(RUN)/fsi,$(RUN)/post))
+
+# Scenario Trial (thesis 4.3): prescribed instantaneous opening/closing (Table 4.2).
+$(eval $(call fsi_run,trial,fsi-trial,$(RUN)/trial))
+$(eval $(call post_run,trial post,$(RUN)/trial,$(RUN)/trial-post))
+trial: $(RUN)/trial-post/report.html
+	@echo "== [$(CASE_NAME)/$(RES)] trial done: report in $(RUN)/trial-post/report.html"
+
+# A full beat, for the cycle-averaged wall indices (TAWSS, OSI, RRT over T = 0.8 s).
+$(eval $(call fsi_run,cycle,fsi-cycle,$(RUN)/cycle))
+$(eval $(call post_run,cycle post,$(RUN)/cycle,$(RUN)/cycle-post))
+cycle: $(RUN)/cycle-post/report.html
+	@echo "== [$(CASE_NAME)/$(RES)] cycle done: report in $(RUN)/cycle-post/report.html"
+
+# Table 4.1 (thesis 4.2): the pulmonary valve's diode resistances, 0D model, one parameter
+# at a time around the defaults Rmin = 0.0075, Rmax = 75006.2 mmHg s/mL.
+SWEEP_RMIN := 0,0.0001,0.0005,0.001,0.002,0.004,0.006,0.0075,0.008,0.1
+SWEEP_RMAX := 1000,3000,4000,5000,10000,75006.2,80000,100000,500000
+# SWEEP3D=1 adds the 3D on-off runs of figures 4.4 and 4.7 (hours at thesis resolution).
+SWEEP3D ?=
+SWEEP3D_RMIN := 0.004,0.006,0.0075,0.008,0.1
+SWEEP3D_RMAX := 5000,10000,75006.2,100000
+SWEEP := $(abspath $(RUNS))/sweep
+sweep: $(SWEEP)/Rmin/sweep.json $(SWEEP)/Rmax/sweep.json $(if $(SWEEP3D),sweep3d)
+	@echo "== [sweep] done: $(SWEEP)/Rmin and $(SWEEP)/Rmax (0D)$(if $(SWEEP3D), and $(RUN)/sweep3d (3D))"
+$(SWEEP)/%/sweep.json: $(call prm_of,circulation)
+	$(call say,sweep: 0D $* of the pulmonary valve (thesis Table 4.1))
+	$(BIN)/pulmo-circulation --preset $(CIRC_PRESET) $(call prm_flag,circulation) \
+	  --sweep valves/pulmonary/$*=$(if $(filter Rmin,$*),$(SWEEP_RMIN),$(SWEEP_RMAX)) -o $(SWEEP)/$*
+
+.PHONY: sweep3d
+sweep3d: $(RUN)/hex.vtu $(RUN)/valve.vtp
+	@set -e; for kv in $(foreach v,$(subst $(comma), ,$(SWEEP3D_RMIN)),Rmin=$(v)) \
+	                   $(foreach v,$(subst $(comma), ,$(SWEEP3D_RMAX)),Rmax=$(v)); do \
+	  out=$(RUN)/sweep3d/$$kv; [ -f $$out/fsi/summary.json ] && continue; \
+	  echo "== [$(CASE_NAME)/$(RES) $$(date +%H:%M:%S)] sweep3d: $$kv (0D, then 3D on-off)"; \
+	  $(BIN)/pulmo-circulation --preset $(CIRC_PRESET) $(call prm_flag,circulation) \
+	    --set valves/pulmonary/$$kv -o $$out/circulation; \
+	  $(MPIRUN) $(BIN)/pulmo-fsi --mesh $(RUN)/hex.vtu --valve $(RUN)/valve.vtp \
+	    --bc $$out/circulation/bc.csv $(call prm_flag,fsi-trial) \
+	    --set "boundary conditions/pressure=$(pressure_map)" --set valve/on-off=true \
+	    --set "valve/opening time=$$($(INVERSION_PY) $$out/circulation/summary.json opening_s)" \
+	    --set "valve/closing time=$$($(INVERSION_PY) $$out/circulation/summary.json closing_s)" \
+	    -o $$out/fsi; \
+	done
+comma := ,
+# The on-off valve of the sweep opens and closes at that run's 0D pressure inversions.
+INVERSION_PY = python3 -c "import json,sys;print(json.load(open(sys.argv[1]))['inversions'][sys.argv[2]])"
+
+# Calibration: the 0D pulmo-thesis preset fitted to its targets (thesis 4.2), and, when
+# pulmo-fsi has the valve ODE, a Full FSI run of the opening phase with the calibrated
+# valve parameters (CASE/fsi-calibrate.prm or data/defaults/fsi-calibrate.prm).
+calibrate: $(abspath $(RUNS))/calibrate/calibration.json
+	@echo "== [calibrate] done: $(abspath $(RUNS))/calibrate/ (pulmo-thesis.prm, calibration.json)"
+$(abspath $(RUNS))/calibrate/calibration.json: $(TOP)/data/circulation/pulmo-thesis.targets.json
+	$(call say,calibrate: 0D parameters against the pulmo-thesis targets)
+	$(BIN)/pulmo-circulation --preset regazzoni2020 --calibrate $< -o $(dir $@)
