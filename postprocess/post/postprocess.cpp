@@ -237,15 +237,6 @@ Landmarks place_landmarks(const Parameters& p, const RunFolder& run, const std::
   return L;
 }
 
-vtkSmartPointer<vtkDoubleArray> array_of(const std::string& name, int comps, const std::vector<double>& v) {
-  auto a = vtkSmartPointer<vtkDoubleArray>::New();
-  a->SetName(name.c_str());
-  a->SetNumberOfComponents(comps);
-  a->SetNumberOfTuples(static_cast<vtkIdType>(v.size() / comps));
-  std::copy(v.begin(), v.end(), a->GetPointer(0));
-  return a;
-}
-
 std::vector<double> speed_of(const std::vector<double>& u) {
   std::vector<double> s(u.size() / 3);
   for (size_t i = 0; i < s.size(); ++i) s[i] = std::sqrt(u[3 * i] * u[3 * i] + u[3 * i + 1] * u[3 * i + 1] + u[3 * i + 2] * u[3 * i + 2]);
@@ -296,7 +287,7 @@ vtkSmartPointer<vtkPolyData> landmark_spheres(const Landmarks& L) {
     poly->ShallowCopy(src->GetOutput());
     poly->GetPointData()->Initialize();
     std::vector<double> tag(poly->GetNumberOfPoints(), id++);
-    poly->GetPointData()->AddArray(array_of("LandmarkId", 1, tag));
+    poly->GetPointData()->AddArray(point_array("LandmarkId", 1, tag));
     append->AddInputData(poly);
   }
   append->Update();
@@ -530,10 +521,10 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
     // Q isosurface coloured by |u|.
     auto g = vtkSmartPointer<vtkUnstructuredGrid>::New();
     g->ShallowCopy(grid);
-    g->GetPointData()->AddArray(array_of("velocity", 3, f.velocity));
-    g->GetPointData()->AddArray(array_of("pressure", 1, f.pressure));
-    g->GetPointData()->AddArray(array_of("velocity_magnitude", 1, speed));
-    g->GetPointData()->AddArray(array_of("Q", 1, q));
+    g->GetPointData()->AddArray(point_array("velocity", 3, f.velocity));
+    g->GetPointData()->AddArray(point_array("pressure", 1, f.pressure));
+    g->GetPointData()->AddArray(point_array("velocity_magnitude", 1, speed));
+    g->GetPointData()->AddArray(point_array("Q", 1, q));
     auto contour = vtkSmartPointer<vtkContourFilter>::New();
     contour->SetInputData(g);
     contour->SetInputArrayToProcess(0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS, "Q");
@@ -553,9 +544,9 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
     indices.add(step.t, tau);
     auto wall_step = vtkSmartPointer<vtkPolyData>::New();
     wall_step->ShallowCopy(wall.surface);
-    wall_step->GetPointData()->AddArray(array_of("WSS", 3, tau));
+    wall_step->GetPointData()->AddArray(point_array("WSS", 3, tau));
     const auto wss_mag = speed_of(tau);
-    wall_step->GetPointData()->AddArray(array_of("WSS_magnitude", 1, wss_mag));
+    wall_step->GetPointData()->AddArray(point_array("WSS_magnitude", 1, wss_mag));
     set_length_unit(wall_step, "m");
     const std::string wall_name = fmt::format("wall/wss-{:06d}.vtp", step.index);
     write_vtk_xml(wall_step, (tmp / wall_name).string());
@@ -609,10 +600,10 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
   indices.result(tawss, osi, rrt, mean_vec);
   auto wall_idx = vtkSmartPointer<vtkPolyData>::New();
   wall_idx->ShallowCopy(wall.surface);
-  wall_idx->GetPointData()->AddArray(array_of("TAWSS", 1, tawss));
-  wall_idx->GetPointData()->AddArray(array_of("OSI", 1, osi));
-  wall_idx->GetPointData()->AddArray(array_of("RRT", 1, rrt));
-  wall_idx->GetPointData()->AddArray(array_of("WSS_time_average", 3, mean_vec));
+  wall_idx->GetPointData()->AddArray(point_array("TAWSS", 1, tawss));
+  wall_idx->GetPointData()->AddArray(point_array("OSI", 1, osi));
+  wall_idx->GetPointData()->AddArray(point_array("RRT", 1, rrt));
+  wall_idx->GetPointData()->AddArray(point_array("WSS_time_average", 3, mean_vec));
   set_length_unit(wall_idx, "m");
   write_vtk_xml(wall_idx, (tmp / "wall/wall-indices.vtp").string());
   const double period = p.get_real("wss/period");

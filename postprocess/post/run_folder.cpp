@@ -170,7 +170,6 @@ StepFields RunFolder::read_fields(size_t step) const {
   return f;
 }
 
-namespace {
 vtkSmartPointer<vtkDoubleArray> point_array(const std::string& name, int comps, const std::vector<double>& v) {
   auto a = vtkSmartPointer<vtkDoubleArray>::New();
   a->SetName(name.c_str());
@@ -179,7 +178,6 @@ vtkSmartPointer<vtkDoubleArray> point_array(const std::string& name, int comps, 
   std::copy(v.begin(), v.end(), a->GetPointer(0));
   return a;
 }
-}  // namespace
 
 vtkSmartPointer<vtkUnstructuredGrid> RunFolder::read_step(size_t step) const {
   const StepFields f = read_fields(step);

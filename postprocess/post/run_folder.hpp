@@ -11,6 +11,7 @@
 #include <vtkSmartPointer.h>
 
 class vtkUnstructuredGrid;
+class vtkDoubleArray;
 
 namespace pulmo::post {
 
@@ -80,5 +81,8 @@ BoundaryFaces read_boundary_faces(const std::string& mesh_file, const RunFolder&
 // The mesh the solver read: `cli_choice` if given, else the first .vtu among the inputs
 // of RUN/fsi.provenance.json. InputError when neither names one.
 std::string resolve_mesh_file(const std::string& cli_choice, const RunFolder& run);
+
+// A named VTK array of `comps` components holding `v` (tuples of comps values).
+vtkSmartPointer<vtkDoubleArray> point_array(const std::string& name, int comps, const std::vector<double>& v);
 
 }  // namespace pulmo::post
