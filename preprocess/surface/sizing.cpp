@@ -1,5 +1,6 @@
 #include "preprocess/surface/sizing.hpp"
 
+#include <array>
 #include <cmath>
 #include <memory>
 
@@ -15,6 +16,47 @@ double valve_distance_length(const ValveSizing& s, const Vec3& x) {
   if (d <= s.fine_half_width) return s.h_valve;
   const double f = s.ramp > 0 ? std::min(1.0, (d - s.fine_half_width) / s.ramp) : 1.0;
   return s.h_valve + (s.h_far - s.h_valve) * f;
+}
+
+namespace {
+
+// G(z) = integral from 0 to z of h(|zeta|)^-3 d zeta (odd in z).
+double inverse_cube_antiderivative(const ValveSizing& s, double z) {
+  const double d = std::abs(z), w = s.fine_half_width;
+  const double hv3 = s.h_valve * s.h_valve * s.h_valve, hf3 = s.h_far * s.h_far * s.h_far;
+  double g = std::min(d, w) / hv3;
+  if (d > w && s.ramp > 0) {
+    const double t = std::min(d - w, s.ramp);
+    const double slope = (s.h_far - s.h_valve) / s.ramp;
+    const double h = s.h_valve + slope * t;
+    // integral of (h_v + slope t)^-3 dt
+    g += slope != 0 ? (1.0 / (s.h_valve * s.h_valve) - 1.0 / (h * h)) / (2.0 * slope) : t / hv3;
+  }
+  if (d > w + s.ramp) g += (d - w - s.ramp) / hf3;
+  return z < 0 ? -g : g;
+}
+
+}  // namespace
+
+double inverse_cube_volume_integral(const TriMesh& m, const ValveSizing& s) {
+  const Vec3 n = s.normal.normalized();
+  // Three-point (edge midpoint) rule per triangle: exact for quadratic G, and G is
+  // linear or smooth on the scale of one triangle.
+  double sum = 0;
+  for (size_t t = 0; t < m.tris.size(); ++t) {
+    const auto& tri = m.tris[t];
+    const Vec3 a = m.points[tri[0]], b = m.points[tri[1]], c = m.points[tri[2]];
+    const Vec3 area_normal = 0.5 * (b - a).cross(c - a);
+    double g = 0;
+    const std::array<Vec3, 3> midpoints = {Vec3(0.5 * (a + b)), Vec3(0.5 * (b + c)), Vec3(0.5 * (c + a))};
+    for (const Vec3& x : midpoints) g += inverse_cube_antiderivative(s, n.dot(x - s.point)) / 3.0;
+    sum += g * n.dot(area_normal);
+  }
+  return sum;
+}
+
+double predicted_hexahedra(const TriMesh& closed, const ValveSizing& s) {
+  return kHexahedraPerInverseCube * inverse_cube_volume_integral(closed, s);
 }
 
 namespace {

@@ -42,4 +42,17 @@ std::function<double(const Vec3&)> position_sizing(const SizingSpec& spec, const
 
 double valve_distance_length(const ValveSizing& s, const Vec3& x);
 
+// The integral of h(x)^-3 over the volume a closed, outward-oriented surface encloses,
+// for the valve-distance sizing: the number of cells of edge h that fill it, up to a
+// shape constant. By the divergence theorem with F = G(z) n, G' = h(|z|)^-3, z the signed
+// distance from the valve plane, it is a surface integral (G is piecewise analytic).
+double inverse_cube_volume_integral(const TriMesh& closed, const ValveSizing& s);
+
+// Hexahedra that pulmo-tetmesh (TetGen -q 1.414, sizes from the surface) and
+// pulmo-tet2hex (4 per tetrahedron) make from a surface remeshed with this sizing:
+// kHexahedraPerInverseCube x the integral above. The constant is measured on the
+// synthetic patients (README: 'Sizing presets'); it predicts their counts within 10 %.
+double predicted_hexahedra(const TriMesh& closed, const ValveSizing& s);
+inline constexpr double kHexahedraPerInverseCube = 21.5;
+
 }  // namespace pulmo::surface

@@ -72,6 +72,11 @@ void declare_surface_parameters(Parameters& p) {
       .real("remesh/far_edge_length", 8e-3, "m", "target edge length far from the valve", 1e-6)
       .real("remesh/valve_half_width", 0.020, "m", "half width of the fine band around the valve plane", 0)
       .real("remesh/ramp_length", 0.012, "m", "distance over which the length grows linearly to the far length", 0)
+      .integer("remesh/target_hexahedra", 0,
+               "presets only: valve and far lengths scaled down together until the thesis preset predicts this "
+               "many hexahedra after pulmo-tetmesh and pulmo-tet2hex (55000: thesis Table 3.1's count on an artery "
+               "smaller than the thesis's); never scaled up; 0: the preset's lengths as they are",
+               0)
       .integer("remesh/iterations", 10, "split/collapse/flip/relax/project iterations", 1, 100)
       .integer("remesh/min_rim_edges", 12, "each cap rim keeps at least this many edges", 3, 10000);
 }
@@ -79,15 +84,23 @@ void declare_surface_parameters(Parameters& p) {
 ValveSizing preset_sizing(const std::string& preset) {
   // The fine band covers the leaflets (annulus to ring plane, about 18 mm in the
   // synthetic patients) on both sides of the valve plane; the far length is reached at
-  // the bifurcation, about 32 mm downstream of the ring plane.
+  // the bifurcation, about 32 mm downstream of the ring plane. README 'Presets' gives the
+  // meshes these make and why they differ from thesis Table 3.1's counts.
   ValveSizing s;
   s.fine_half_width = 0.020;
-  s.ramp = 0.012;
-  s.h_valve = 3.4e-3;  // thesis 3.6 mm; 3.4 so that the split hex edge is <= 1.7 mm
+  // 2.7 mm, not the thesis's 3.6 mm: with Pulmo's TetGen settings it gives Table 3.1's
+  // smallest cell diameter (1.28 / 1.33 mm against 1.22 mm) and hexahedra of about
+  // 1.1 mm (cube root of the volume) at the valve, where eps >= 1.5 h must hold.
+  s.h_valve = 2.7e-3;
   if (preset == "thesis") {
     s.h_far = 8e-3;  // thesis 3.1: 8 mm at the bifurcation
+    s.ramp = 0.012;
   } else if (preset == "demo") {
-    s.h_far = 8e-3 * std::cbrt(4.0);  // about 4x fewer cells away from the valve
+    // About 4x fewer cells outside the band: the far length alone cannot do it (the
+    // ramp's small cells and the caps' rims dominate there), so the ramp is short and
+    // the rims coarser (kDemoMinRimEdges).
+    s.h_far = 15e-3;
+    s.ramp = 0.003;
   } else {
     throw InternalError("unknown sizing preset " + preset);
   }
@@ -173,6 +186,7 @@ SurfaceConfig read_surface_config(const Parameters& p) {
   c.preset = p.get_text("remesh/preset");
   c.iterations = static_cast<int>(p.get_int("remesh/iterations"));
   c.min_rim_edges = static_cast<int>(p.get_int("remesh/min_rim_edges"));
+  if (p.get_text("remesh/preset") == "demo" && !p.was_set("remesh/min_rim_edges")) c.min_rim_edges = kDemoMinRimEdges;
   const std::string kind = p.get_text("remesh/sizing");
   SizingSpec& s = c.sizing;
   s.kind = kind == "array" ? SizingKind::array
@@ -198,6 +212,9 @@ SurfaceConfig read_surface_config(const Parameters& p) {
   auto take = [&](const char* key, double& field) {
     if (c.preset == "none" || p.was_set(key)) field = p.get_real(key);
   };
+  c.target_hexahedra = c.preset == "none" ? 0 : static_cast<int>(p.get_int("remesh/target_hexahedra"));
+  c.valve_length_given = p.was_set("remesh/valve_edge_length");
+  c.far_length_given = p.was_set("remesh/far_edge_length");
   take("remesh/valve_edge_length", v.h_valve);
   take("remesh/far_edge_length", v.h_far);
   take("remesh/valve_half_width", v.fine_half_width);
@@ -350,6 +367,30 @@ void extend_ends(TriMesh& m, const SurfaceConfig& c, int& inlet_vertex, nlohmann
   }
 }
 
+// Presets: the valve and far lengths shrink by one factor (never grow) until the thesis
+// preset predicts the target count, so that both synthetic patients, and a user's
+// smaller artery, get a thesis-size mesh; the demo preset shares the factor, so its
+// cells near the valve are the thesis's.
+void fit_preset_to_target(const SurfaceConfig& c, const TriMesh& capped, ValveSizing& v, nlohmann::json& report) {
+  if (c.target_hexahedra > 0) {
+    ValveSizing thesis = preset_sizing("thesis");
+    thesis.point = v.point;
+    thesis.normal = v.normal;
+    const double at_thesis_lengths = predicted_hexahedra(capped, thesis);
+    const double scale = std::min(1.0, std::cbrt(at_thesis_lengths / c.target_hexahedra));
+    if (!c.valve_length_given) v.h_valve *= scale;
+    if (!c.far_length_given) v.h_far *= scale;
+    report["preset_scale"] = scale;
+    report["predicted_hexahedra_at_thesis_lengths"] = at_thesis_lengths;
+    log::info("pulmo-surface: preset {} lengths x {:.3f} (remesh/target_hexahedra = {}; the thesis lengths would "
+              "give about {:.0f})", c.preset, scale, c.target_hexahedra, at_thesis_lengths);
+  }
+  const double predicted = predicted_hexahedra(capped, v);
+  report["predicted_hexahedra"] = predicted;
+  log::info("pulmo-surface: valve {:.3g} mm, far {:.3g} mm: about {:.0f} hexahedra expected after pulmo-tetmesh and "
+            "pulmo-tet2hex", 1e3 * v.h_valve, 1e3 * v.h_far, predicted);
+}
+
 // Remeshing, retried with a finer target (x 0.85) when the result intersects itself: a
 // coarse target next to a narrow gap (a branch near the trunk) can fold the surface.
 TriMesh remesh_checked(const TriMesh& capped, const RemeshOptions& options, const MessageUnit& mu,
@@ -472,8 +513,9 @@ SurfaceResult process_surface(vtkPolyData* input, const std::string& file, const
       log::info("pulmo-surface: valve plane assumed at the inlet cap {} (remesh/valve_point not given)",
                 format_point(spec.valve.point, mu.metres_per_unit, unit));
     }
-    if (spec.kind != SizingKind::array) o.sizing = position_sizing(spec, m.points.front());
     nlohmann::json& s = rep["sizing"];
+    if (spec.kind == SizingKind::valve_distance) fit_preset_to_target(c, m, spec.valve, s);
+    if (spec.kind != SizingKind::array) o.sizing = position_sizing(spec, m.points.front());
     s["kind"] = spec.kind == SizingKind::constant ? "constant" : spec.kind == SizingKind::array ? "array"
                : spec.kind == SizingKind::valve_distance ? "valve_distance" : "expression";
     s["preset"] = c.preset;

@@ -57,6 +57,10 @@ struct SurfaceConfig {
   bool sizing_auto = false;         // constant h = the input's mean edge length
   bool valve_plane_given = true;    // else: the inlet's plane
   std::string preset = "none";
+  // Presets only: the valve and far lengths shrink together (never grow) until the
+  // predicted hexahedron count of the thesis preset reaches this (0: the lengths as given).
+  int target_hexahedra = 0;
+  bool valve_length_given = false, far_length_given = false;
   int iterations = 10;
   int min_rim_edges = 12;
 };
@@ -67,6 +71,8 @@ void declare_surface_parameters(Parameters& p);
 // length is not a multiple of 6, ...).
 SurfaceConfig read_surface_config(const Parameters& p);
 
+// The demo preset's cap rims: 8 edges (12 by default) let the far length act near small outlets.
+inline constexpr int kDemoMinRimEdges = 8;
 // The valve-distance sizing of a preset ("thesis", "demo"); documented in README.md.
 ValveSizing preset_sizing(const std::string& preset);
 

@@ -259,6 +259,30 @@ TEST(SurfaceTube, SizingByDistanceFromTheValvePlane) {
   EXPECT_EQ(res.report["sizing"]["kind"], "valve_distance");
 }
 
+// The count prediction behind remesh/target_hexahedra: on a capped prism along the valve
+// normal the integral of h^-3 is the section area times a 1D integral, done here by a
+// fine midpoint rule, independently of the closed form in sizing.cpp.
+TEST(SurfaceSizing, InverseCubeIntegralOnACappedPrism) {
+  const double r = 0.008, length = 0.08;
+  const int sides = 48;
+  auto c = config_with({{"remesh/enabled", "false"}});
+  const auto res = process_surface(with_unit(make_tube(r, length, sides, 21), "m"), "tube", c);
+  ValveSizing s;
+  s.point = Vec3(0, 0, 0.03);
+  s.normal = Vec3(0, 0, 2);  // not unit: the integral must normalise it
+  s.h_valve = 0.002, s.h_far = 0.006, s.fine_half_width = 0.01, s.ramp = 0.015;
+  const double section = 0.5 * sides * r * r * std::sin(2 * M_PI / sides);
+  const int n = 200000;
+  double line = 0;
+  for (int i = 0; i < n; ++i) {
+    const double z = (i + 0.5) * length / n;
+    line += std::pow(valve_distance_length(s, Vec3(0, 0, z)), -3) * length / n;
+  }
+  EXPECT_NEAR(inverse_cube_volume_integral(res.mesh, s) / (section * line), 1.0, 1e-6);
+  EXPECT_NEAR(predicted_hexahedra(res.mesh, s), kHexahedraPerInverseCube * section * line,
+              1e-6 * kHexahedraPerInverseCube * section * line);
+}
+
 TEST(SurfaceTube, FlowExtensionsAddTheirPrism) {
   const double r = 0.004, l = 0.03;
   const int n = 40;
