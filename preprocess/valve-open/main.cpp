@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
       g_t->GetTuple(i, g.data());
       carried[size_t(i)] = S.linear(g);
     }
-    const Opening opening = open_valve(closed, carried, lumen, options);
+    const Opening opening = open_valve(closed, carried, lumen, options, closed_path);
 
     vtkNew<vtkDoubleArray> g;
     g->SetName(schema::open_displacement);

@@ -152,27 +152,30 @@ void set_points_field(vtkFieldData* fd, const char* name, const Points& p) {
   fd->AddArray(a);
 }
 
-// Triangles whose winding disagrees with the mean of their point Normals: folds, which a
-// solver reading the valve sees as inconsistently oriented normals.
-int count_folded_triangles(vtkPolyData* surface) {
-  const Points x = points_of(surface);
-  vtkDataArray* normals = surface->GetPointData()->GetArray(schema::normals);
-  int folded = 0;
-  vtkNew<vtkIdList> ids;
-  for (vtkIdType c = 0; c < surface->GetNumberOfCells(); ++c) {
-    surface->GetCellPoints(c, ids);
-    if (ids->GetNumberOfIds() < 3) continue;
-    const Vec3& a = x[size_t(ids->GetId(0))];
-    const Vec3 winding = (x[size_t(ids->GetId(1))] - a).cross(x[size_t(ids->GetId(2))] - a);
-    Vec3 given = Vec3::Zero();
-    for (int k = 0; k < 3; ++k) {
-      Vec3 n;
-      normals->GetTuple(ids->GetId(k), n.data());
-      given += n;
+// Where an attachment point goes on the wall: along the ray from the valve axis through
+// it (outwards when it is inside the lumen, inwards when outside), `inset` short of the
+// wall. Moving each point in its own half-plane through the axis keeps the order of the
+// attachment line (its azimuth and height do not change), so neighbouring points cannot
+// swap places. The closest wall point did not: seen from about 1 mm inside a coarse
+// faceted wall, it jumps between facets by tenths of a millimetre, more than the spacing
+// of the attachment points near a commissure, and folded the triangles there. The
+// closest wall point is the fallback when the ray meets no wall (an outlet opening).
+Vec3 attachment_target(const Lumen& lumen, const Vec3& x, const Vec3& centre, const Vec3& axis, double inset,
+                       double reach, bool* by_ray) {
+  const Vec3 d = x - centre;
+  Vec3 radial = d - d.dot(axis) * axis;
+  *by_ray = false;
+  if (radial.norm() > 0) {
+    radial.normalize();
+    const Vec3 dir = lumen.signed_distance(x) <= 0 ? radial : Vec3(-radial);
+    Vec3 hit;
+    if (lumen.first_wall_crossing(x, x + reach * dir, &hit)) {
+      *by_ray = true;
+      return hit - inset * radial;
     }
-    folded += winding.dot(given) < 0;
   }
-  return folded;
+  const Vec3 wall = lumen.closest_wall_point(x);
+  return wall - inset * lumen.outward_normal(wall);
 }
 
 }  // namespace
@@ -234,6 +237,14 @@ void declare_place_parameters(Parameters& p) {
   p.integer("resize/smoothing_iterations", d.smoothing_iterations,
             "Jacobi sweeps smoothing the resizing displacement (attachment and central part pinned)", 0, 100000);
   p.real("resize/smoothing_relaxation", d.smoothing_relaxation, "", "relaxation of each Jacobi sweep", 0, 1);
+  p.selection("resize/interior_target", d.interior_target, {"wall", "attachment"},
+              "what the points between the attachment line and the central part move by, times the weight: their "
+              "own vector to the nearest wall point (wall, thesis 3.2.2) or the displacement of their nearest "
+              "attachment point (attachment)");
+  p.integer("resize/unfold_rounds", d.unfold_rounds,
+            "local repair rounds for triangles the resizing folded (Laplacian steps on the folded triangles' "
+            "points and their neighbours); a fold left after them is an error, and 0 makes any fold an error",
+            0, 1000);
 }
 
 PlaceOptions place_options_from(const Parameters& p) {
@@ -252,6 +263,8 @@ PlaceOptions place_options_from(const Parameters& p) {
   o.interior_margin = p.get_real("resize/interior_margin");
   o.smoothing_iterations = int(p.get_int("resize/smoothing_iterations"));
   o.smoothing_relaxation = p.get_real("resize/smoothing_relaxation");
+  o.interior_target = p.get_text("resize/interior_target");
+  o.unfold_rounds = int(p.get_int("resize/unfold_rounds"));
   return o;
 }
 
@@ -307,6 +320,58 @@ int keep_inside(Points& x, const std::vector<char>& pinned, const Lumen& lumen, 
     moved += was_moved;
   }
   return moved;
+}
+
+std::vector<int> unfold_triangles(const std::vector<Triangle>& triangles, const SurfaceGraph& graph, Points& x,
+                                  const std::vector<char>& pinned, const Lumen& lumen, double margin, int rounds,
+                                  int* moved) {
+  std::vector<char> ever_moved(x.size(), 0);
+  std::vector<int> folded = folded_triangles(triangles, x);
+  for (int round = 0; round < rounds && !folded.empty(); ++round) {
+    // The folded triangles' points, grown by one ring of neighbours every third round (a
+    // fold that one ring cannot undo usually needs room around it).
+    std::vector<char> region(x.size(), 0);
+    for (int t : folded)
+      for (auto i : triangles[size_t(t)]) region[size_t(i)] = 1;
+    for (int ring = 0; ring < 1 + round / 3; ++ring) {
+      std::vector<char> grown = region;
+      for (size_t i = 0; i < x.size(); ++i)
+        if (region[i])
+          for (int j : graph.neighbours[i]) grown[size_t(j)] = 1;
+      region.swap(grown);
+    }
+    Points next = x;
+    std::vector<char> fixed(x.size(), 1);
+    for (size_t i = 0; i < x.size(); ++i) {
+      if (!region[i] || pinned[i] || graph.neighbours[i].empty()) continue;
+      Vec3 mean = Vec3::Zero();
+      for (int j : graph.neighbours[i]) mean += x[size_t(j)];
+      next[i] = mean / double(graph.neighbours[i].size());
+      fixed[i] = 0;
+      ever_moved[i] = 1;
+    }
+    keep_inside(next, fixed, lumen, margin);
+    x.swap(next);
+    folded = folded_triangles(triangles, x);
+  }
+  if (moved) *moved = int(std::count(ever_moved.begin(), ever_moved.end(), 1));
+  return folded;
+}
+
+std::string describe_triangles(vtkPolyData* surface, const Points& x, const std::vector<Triangle>& triangles,
+                               const std::vector<int>& which, size_t limit) {
+  vtkDataArray* leaflet = surface->GetPointData()->GetArray(schema::leaflet_id);
+  std::string text;
+  for (size_t k = 0; k < which.size() && k < limit; ++k) {
+    const Triangle& t = triangles[size_t(which[k])];
+    const Vec3 c = (x[size_t(t[0])] + x[size_t(t[1])] + x[size_t(t[2])]) / 3.0 * 1e3;
+    text += fmt::format("{}triangle {} (points {} {} {}{}, at {:.2f} {:.2f} {:.2f} mm)", k ? ", " : "", which[k],
+                        t[0], t[1], t[2],
+                        leaflet ? fmt::format(", leaflet {}", std::lround(leaflet->GetComponent(t[0], 0))) : "",
+                        c.x(), c.y(), c.z());
+  }
+  if (which.size() > limit) text += fmt::format(" and {} more", which.size() - limit);
+  return text;
 }
 
 Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landmarks& lm,
@@ -379,34 +444,74 @@ Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landma
   out.transform = S;
   for (const auto& c : tpl.commissures) out.commissures.push_back(S(c));
 
-  // 7. Resizing: x0 = S(template); each point moves by weight * (its wall target - x0),
-  // weight 1 on the attachment line, 0 beyond transition_width of geodesic distance.
+  // 7. Resizing: x0 = S(template); the attachment line moves onto the wall along rays from
+  // the axis, each other point by weight * (its own vector to the nearest wall point, or
+  // the displacement of its nearest attachment point), weight 1 on the attachment line,
+  // 0 beyond transition_width of geodesic distance; then Jacobi smoothing of that field.
   vtkNew<vtkPolyData> valve;
   valve->DeepCopy(tpl.surface);
   Points x0;
   for (const auto& p : points_of(valve)) x0.push_back(S(p));
   const SurfaceGraph graph = build_graph(valve);
+  const std::vector<Triangle> triangles = triangles_of(valve);
   vtkDataArray* att = valve->GetPointData()->GetArray(schema::attachment);
   std::vector<char> attachment(x0.size()), pinned(x0.size());
   for (size_t i = 0; i < x0.size(); ++i) attachment[i] = att->GetComponent(vtkIdType(i), 0) > 0.5;
-  const std::vector<double> dist = graph_distance(graph, x0, attachment);
+  std::vector<int> nearest_attachment;
+  const std::vector<double> dist = graph_distance(graph, x0, attachment, &nearest_attachment);
   const double width = o.transition_width * stent.radius;
+  Points on_wall(x0.size(), Vec3::Zero());  // the attachment points' displacement onto the wall
+  for (size_t i = 0; i < x0.size(); ++i) {
+    if (!attachment[i]) continue;
+    bool by_ray = false;
+    on_wall[i] = attachment_target(lumen, x0[i], out.centre, out.axis, o.attachment_inset, stent.radius, &by_ray) -
+                 x0[i];
+    out.attachment_ray_misses += !by_ray;
+  }
   std::vector<double> weight(x0.size());
   Points u(x0.size(), Vec3::Zero());
   for (size_t i = 0; i < x0.size(); ++i) {
     weight[i] = smoothstep01(1.0 - dist[i] / width);
-    if (weight[i] > 0) {
+    if (attachment[i]) {
+      u[i] = on_wall[i];
+    } else if (weight[i] > 0 && o.interior_target == "wall") {
       const Vec3 wall = lumen.closest_wall_point(x0[i]);
-      const Vec3 target = wall - o.attachment_inset * lumen.outward_normal(wall);
-      u[i] = weight[i] * (target - x0[i]);
+      u[i] = weight[i] * (wall - o.attachment_inset * lumen.outward_normal(wall) - x0[i]);
+    } else if (weight[i] > 0 && nearest_attachment[i] >= 0) {
+      u[i] = weight[i] * on_wall[size_t(nearest_attachment[i])];
     }
     // The attachment line stays on the wall and the central part stays as the template's.
     pinned[i] = attachment[i] || weight[i] == 0;
   }
+  if (out.attachment_ray_misses > 0)
+    log::warning("{} attachment point(s) met no wall along their ray from the axis: moved to the closest wall "
+                 "point instead", out.attachment_ray_misses);
   u = smooth_field(graph, u, pinned, o.smoothing_iterations, o.smoothing_relaxation);
   Points x(x0.size());
   for (size_t i = 0; i < x0.size(); ++i) x[i] = x0[i] + u[i];
   const int pushed = keep_inside(x, attachment, lumen, o.interior_margin);
+
+  // A triangle turned over makes the valve's normals inconsistent, which pulmo-fsi refuses:
+  // repair it locally, and refuse to write a valve that is still folded.
+  const std::vector<int> folded = folded_triangles(triangles, x);
+  out.folded_before_repair = int(folded.size());
+  if (!folded.empty()) {
+    const std::string where = describe_triangles(valve, x, triangles, folded);
+    if (o.unfold_rounds == 0)
+      throw NumericalError(fmt::format("the resizing folded {} triangle(s) of the valve ({}) and "
+                                       "resize/unfold_rounds = 0 forbids repairing them", folded.size(), where));
+    const std::vector<int> left =
+        unfold_triangles(triangles, graph, x, attachment, lumen, o.interior_margin, o.unfold_rounds,
+                         &out.unfolded_points);
+    if (!left.empty())
+      throw NumericalError(fmt::format("the placed valve has {} folded triangle(s) ({}) that {} repair rounds "
+                                       "(resize/unfold_rounds) could not unfold: its normals would be "
+                                       "inconsistent; try a larger resize/transition_width or more "
+                                       "resize/smoothing_iterations", left.size(),
+                                       describe_triangles(valve, x, triangles, left), o.unfold_rounds));
+    log::warning("the resizing folded {} triangle(s) ({}): unfolded by moving {} point(s) locally",
+                 folded.size(), where, out.unfolded_points);
+  }
   set_points(valve, x);
 
   // 8. Arrays and field data.
@@ -417,11 +522,8 @@ Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landma
   valve->GetPointData()->RemoveArray(schema::open_displacement);
   valve->GetPointData()->AddArray(w);
   out.flipped_leaflets = orient_downstream(valve, out.axis);
-  out.folded_triangles = count_folded_triangles(valve);
-  if (out.folded_triangles > 0)
-    log::warning("the resizing folded {} triangle(s) (winding against their point Normals); a solver that "
-                 "checks normal consistency may refuse the valve: try more resize/smoothing_iterations",
-                 out.folded_triangles);
+  out.folded_triangles = int(folded_triangles(triangles_of(valve), x).size());
+  require_internal(out.folded_triangles == 0, "orienting the leaflets downstream folded triangles");
   vtkNew<vtkFieldData> fd;
   valve->SetFieldData(fd);
   set_length_unit(valve, "m");
@@ -466,6 +568,9 @@ nlohmann::json Placement::report() const {
   j["max_attachment_wall_distance_m"] = max_attachment_wall_distance;
   j["max_signed_distance_m"] = max_signed_distance;
   j["flipped_leaflets"] = flipped_leaflets;
+  j["attachment_ray_misses"] = attachment_ray_misses;
+  j["folded_before_repair"] = folded_before_repair;
+  j["unfolded_points"] = unfolded_points;
   j["folded_triangles"] = folded_triangles;
   return j;
 }

@@ -42,8 +42,13 @@ struct PlaceOptions {
   double transition_width = 0.6;   // weight 1 -> 0 over this fraction of the stent radius
   double attachment_inset = 5e-5;  // m: the attachment line sits this far inside the wall
   double interior_margin = 1e-4;   // m: other points are kept at least this far inside
-  int smoothing_iterations = 100;  // 30 left folded triangles near the commissures on coarse walls
+  int smoothing_iterations = 100;
   double smoothing_relaxation = 0.5;
+  // Where the points between the attachment line and the central part are carried: "wall"
+  // (their own vector to the nearest wall point, times the weight: thesis 3.2.2) or
+  // "attachment" (the displacement of their nearest attachment point, times the weight).
+  std::string interior_target = "wall";
+  int unfold_rounds = 20;  // local repair rounds for folded triangles; 0: a fold is an error
 };
 void declare_place_parameters(Parameters& p);
 PlaceOptions place_options_from(const Parameters& p);
@@ -60,7 +65,10 @@ struct Placement {
   double max_attachment_wall_distance = 0;  // m
   double max_signed_distance = 0;           // m, of all valve points (negative: inside)
   int flipped_leaflets = 0;
-  int folded_triangles = 0;  // triangles the resizing turned over (normal reversed)
+  int attachment_ray_misses = 0;  // attachment points moved to the closest wall point instead
+  int folded_before_repair = 0;   // triangles the resizing turned over (winding against Normals)
+  int unfolded_points = 0;        // points the repair moved
+  int folded_triangles = 0;       // left in the written valve: always 0 (else NumericalError)
   nlohmann::json report() const;
 };
 
@@ -79,5 +87,20 @@ constexpr const char* field_scale = "ValveScale";
 int orient_downstream(vtkPolyData* valve, const Vec3& downstream);
 // Pushes every point that is not pinned to at least `margin` inside the lumen.
 int keep_inside(Points& x, const std::vector<char>& pinned, const Lumen& lumen, double margin);
+
+// Unfolds folded triangles (folded_triangles) in place: each round moves the unpinned
+// points of the folded triangles and of their neighbours to the mean of their neighbours
+// (a simultaneous local Laplacian step on positions; the neighbourhood grows by one ring
+// every third round), then back to at least `margin` inside `lumen`. Stops when nothing is
+// folded or after `rounds`; returns the folded triangles left (empty on success), and in
+// `moved` the number of distinct points it moved.
+std::vector<int> unfold_triangles(const std::vector<Triangle>& triangles, const SurfaceGraph& graph, Points& x,
+                                  const std::vector<char>& pinned, const Lumen& lumen, double margin, int rounds,
+                                  int* moved = nullptr);
+
+// One line naming folded triangles for an error message: "cells 12 (leaflet 1, at x y z
+// mm), ..." for the first `limit` of them.
+std::string describe_triangles(vtkPolyData* surface, const Points& x, const std::vector<Triangle>& triangles,
+                               const std::vector<int>& which, size_t limit = 8);
 
 }  // namespace pulmo::valve

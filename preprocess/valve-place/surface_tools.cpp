@@ -27,10 +27,8 @@
 
 namespace pulmo::valve {
 
-namespace {
-// Triangles of a surface as point-id triples (polygons are fanned).
-std::vector<std::array<vtkIdType, 3>> triangles_of(vtkPolyData* s) {
-  std::vector<std::array<vtkIdType, 3>> tris;
+std::vector<Triangle> triangles_of(vtkPolyData* s) {
+  std::vector<Triangle> tris;
   vtkCellArray* polys = s->GetPolys();
   if (!polys) return tris;
   vtkNew<vtkIdList> ids;
@@ -41,7 +39,6 @@ std::vector<std::array<vtkIdType, 3>> triangles_of(vtkPolyData* s) {
   }
   return tris;
 }
-}  // namespace
 
 SurfaceGraph build_graph(vtkPolyData* surface) {
   SurfaceGraph g;
@@ -94,14 +91,16 @@ Points smooth_field(const SurfaceGraph& graph, const Points& field, const std::v
 }
 
 std::vector<double> graph_distance(const SurfaceGraph& graph, const Points& x,
-                                   const std::vector<char>& sources) {
+                                   const std::vector<char>& sources, std::vector<int>* nearest) {
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> d(graph.size(), inf);
+  std::vector<int> from(graph.size(), -1);
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
   for (size_t i = 0; i < graph.size(); ++i)
     if (sources[i]) {
       d[i] = 0;
+      from[i] = int(i);
       queue.push({0.0, int(i)});
     }
   while (!queue.empty()) {
@@ -112,10 +111,12 @@ std::vector<double> graph_distance(const SurfaceGraph& graph, const Points& x,
       const double dj = di + (x[size_t(i)] - x[size_t(j)]).norm();
       if (dj < d[size_t(j)]) {
         d[size_t(j)] = dj;
+        from[size_t(j)] = from[size_t(i)];
         queue.push({dj, j});
       }
     }
   }
+  if (nearest) *nearest = std::move(from);
   return d;
 }
 
@@ -174,6 +175,28 @@ Points point_normals(vtkPolyData* surface) {
     if (len > 0) v /= len;
   }
   return n;
+}
+
+std::vector<int> folded_triangles(const std::vector<Triangle>& triangles, const Points& x) {
+  std::vector<Vec3> winding(triangles.size());
+  Points n(x.size(), Vec3::Zero());
+  for (size_t t = 0; t < triangles.size(); ++t) {
+    const Triangle& tri = triangles[t];
+    const Vec3& a = x[size_t(tri[0])];
+    winding[t] = (x[size_t(tri[1])] - a).cross(x[size_t(tri[2])] - a);  // twice the area
+    for (auto i : tri) n[size_t(i)] += winding[t];
+  }
+  for (auto& v : n) {
+    const double len = v.norm();
+    if (len > 0) v /= len;
+  }
+  std::vector<int> folded;
+  for (size_t t = 0; t < triangles.size(); ++t) {
+    const Triangle& tri = triangles[t];
+    const Vec3 given = n[size_t(tri[0])] + n[size_t(tri[1])] + n[size_t(tri[2])];
+    if (winding[t].dot(given) < 0) folded.push_back(int(t));
+  }
+  return folded;
 }
 
 namespace {
@@ -271,6 +294,18 @@ Vec3 Lumen::outward_normal(const Vec3& x) const {
   Vec3 n(g[0], g[1], g[2]);
   const double len = n.norm();
   return len > 0 ? Vec3(n / len) : n;
+}
+
+bool Lumen::first_wall_crossing(const Vec3& from, const Vec3& to, Vec3* hit) const {
+  double a[3] = {from.x(), from.y(), from.z()}, b[3] = {to.x(), to.y(), to.z()};
+  double t = 0, x[3], pcoords[3];
+  int sub = 0;
+  vtkIdType cell = -1;
+  vtkNew<vtkGenericCell> scratch;
+  // vtkCellLocator returns the intersection nearest to `from`.
+  if (!wall_locator_->IntersectWithLine(a, b, 0.0, t, x, pcoords, sub, cell, scratch)) return false;
+  if (hit) *hit = Vec3(x[0], x[1], x[2]);
+  return true;
 }
 
 namespace {

@@ -2,6 +2,7 @@
 // smoothing of a point field with pinned points, graph-geodesic distances, boundary and
 // component labels, and the artery wall as a distance field.
 #pragma once
+#include <array>
 #include <string>
 #include <utility>
 #include <vector>
@@ -16,6 +17,10 @@ class vtkCellLocator;
 class vtkImplicitPolyDataDistance;
 
 namespace pulmo::valve {
+
+// Triangles of a surface as point-id triples (polygons are fanned), in cell order.
+using Triangle = std::array<vtkIdType, 3>;
+std::vector<Triangle> triangles_of(vtkPolyData* surface);
 
 // Neighbours of each point through triangle edges (sorted, unique).
 struct SurfaceGraph {
@@ -35,9 +40,10 @@ Points smooth_field(const SurfaceGraph& graph, const Points& field, const std::v
                     int iterations, double relaxation);
 
 // Shortest-path length along mesh edges from the nearest source point (Dijkstra).
-// Points not connected to a source get +infinity.
+// Points not connected to a source get +infinity. `nearest`, when given, receives the id
+// of each point's nearest source (-1 when not connected).
 std::vector<double> graph_distance(const SurfaceGraph& graph, const Points& x,
-                                   const std::vector<char>& sources);
+                                   const std::vector<char>& sources, std::vector<int>* nearest = nullptr);
 
 // 1 on points of edges used by exactly one triangle.
 std::vector<char> boundary_points(vtkPolyData* surface);
@@ -49,6 +55,13 @@ std::vector<int> connected_components(const SurfaceGraph& graph, int* count = nu
 // orientation is the triangles' own.
 Points point_normals(vtkPolyData* surface);
 
+// Folded triangles of a surface whose points are `x` (same numbering as `triangles`):
+// those whose winding normal points against the sum of their three points' area-weighted
+// normals. On a surface with one consistent winding this is exactly what pulmo-fsi
+// re-winds and then finds facing its neighbours the opposite way (its "inconsistently
+// oriented normals"): a triangle turned over by a displacement. Indices into `triangles`.
+std::vector<int> folded_triangles(const std::vector<Triangle>& triangles, const Points& x);
+
 // The lumen of a capped artery (CellEntityIds: wall 1, inlet 2, outlets 3..).
 class Lumen {
  public:
@@ -59,6 +72,8 @@ class Lumen {
   double signed_distance(const Vec3& x) const;
   // Unit gradient of the signed distance (points out of the lumen).
   Vec3 outward_normal(const Vec3& x) const;
+  // First crossing of the wall (tag 1) on the segment from `from` to `to`, if any.
+  bool first_wall_crossing(const Vec3& from, const Vec3& to, Vec3* hit) const;
   vtkPolyData* wall() const { return wall_; }
   vtkPolyData* closed() const { return closed_; }
   Vec3 inlet_centre() const { return inlet_centre_; }

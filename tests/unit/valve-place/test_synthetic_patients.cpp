@@ -1,8 +1,18 @@
 // The checks of issue 5 against pulmo-synth's two patients (data/cases/patient-a|b) with
-// the committed landmarks (0.5 mm noise): only this test reads truth.json.
+// the committed landmarks (0.5 mm noise): only this test reads truth.json. Each patient is
+// placed twice: on a fine capped wall (pulmo-surface's defaults, or the test's fan capper)
+// and on the coarse demo-resolution wall that `make patient RES=demo` gives pulmo-valve-place
+// (data/patient-*-demo-surface.vtp, written by pulmo-surface with data/defaults/surface.demo.prm).
+// On the demo wall the closest-point resizing folded 3 triangles of patient-b's valve next
+// to a commissure, which pulmo-fsi refused (issue 10): no triangle may fold, closed or open,
+// and the normals must pass pulmo-fsi's own consistency test.
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
+#include <tuple>
+#include <utility>
 
 #include <gtest/gtest.h>
 #include <vtkDataArray.h>
@@ -68,23 +78,54 @@ vtkSmartPointer<vtkPolyData> capped_artery(const std::string& dir, const nlohman
   return cap_synthetic_artery(dir + "/artery-open.vtp", truth);
 }
 
+// pulmo-fsi's test of a valve's normals (solver/fsi/valve/valve_surface_io.cpp): re-wind
+// each triangle whose winding disagrees with the sum of its points' Normals, then count the
+// interior edges that two triangles run through in the same direction.
+int fsi_normal_clashes(vtkPolyData* valve, const Points& x, const Points& normals) {
+  std::map<std::pair<vtkIdType, vtkIdType>, std::array<int, 2>> runs;
+  for (Triangle t : triangles_of(valve)) {
+    const Vec3& a = x[size_t(t[0])];
+    const Vec3 winding = (x[size_t(t[1])] - a).cross(x[size_t(t[2])] - a);
+    if (winding.dot(normals[size_t(t[0])] + normals[size_t(t[1])] + normals[size_t(t[2])]) < 0) std::swap(t[1], t[2]);
+    for (int k = 0; k < 3; ++k) {
+      const vtkIdType i = t[size_t(k)], j = t[size_t((k + 1) % 3)];
+      ++runs[std::minmax(i, j)][i < j ? 0 : 1];
+    }
+  }
+  int clashes = 0;
+  for (const auto& [edge, r] : runs) clashes += r[0] + r[1] == 2 && r[0] != 1;
+  return clashes;
+}
+
+Points stored_normals(vtkPolyData* valve) {
+  vtkDataArray* n = valve->GetPointData()->GetArray("Normals");
+  Points out(size_t(valve->GetNumberOfPoints()));
+  for (vtkIdType i = 0; i < valve->GetNumberOfPoints(); ++i) n->GetTuple(i, out[size_t(i)].data());
+  return out;
+}
+
 }  // namespace
 
-class SyntheticPatient : public ::testing::TestWithParam<std::string> {};
+// (patient, wall): wall "fine" is capped_artery(), "demo" the committed demo-resolution wall.
+class SyntheticPatient : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {};
 
 TEST_P(SyntheticPatient, PlacementAndOpeningMeetTheIssueChecks) {
-  const std::string dir = std::string(PULMO_SOURCE_DIR) + "/data/cases/" + GetParam();
+  const auto& [patient, wall] = GetParam();
+  const std::string dir = std::string(PULMO_SOURCE_DIR) + "/data/cases/" + patient;
   const std::string tpl_path = std::string(PULMO_SOURCE_DIR) + "/data/valve/template.vtp";
   if (!std::ifstream(dir + "/truth.json") || !std::ifstream(tpl_path)) GTEST_SKIP() << "no pulmo-synth data";
   const auto truth = read_json(dir + "/truth.json");
-  auto capped = capped_artery(dir, truth, GetParam());
+  const std::string name = patient + " (" + wall + " wall)";
+  auto capped = wall == "demo" ? pulmo::read_surface(std::string(PULMO_SOURCE_DIR) + "/tests/unit/valve-place/data/" +
+                                                     patient + "-demo-surface.vtp")
+                               : capped_artery(dir, truth, patient);
   const Lumen lumen(capped, "capped");
   const auto tpl = read_template(tpl_path, "", true);
   const Placement p = place_valve(tpl, lumen, read_landmarks(dir + "/landmarks.json", ""), {}, "capped", "landmarks");
   const Errors e = placement_errors(p, truth, lumen);
   std::printf("%s: centre %.3f mm, axis %.3f deg, commissures %.3f deg, attachment %.3f mm, max sd %.3f mm, "
               "gap %.3f mm, ICP RMS %.3f mm in %d iterations, scale %.4f\n",
-              GetParam().c_str(), e.centre_mm, e.axis_deg, e.commissure_deg, e.attachment_mm, e.max_sd_closed_mm,
+              name.c_str(), e.centre_mm, e.axis_deg, e.commissure_deg, e.attachment_mm, e.max_sd_closed_mm,
               e.gap_mm, p.icp.rms * 1e3, p.icp.iterations, p.scale);
   EXPECT_LT(e.centre_mm, 0.5);
   EXPECT_LT(e.axis_deg, 2.0);
@@ -92,10 +133,13 @@ TEST_P(SyntheticPatient, PlacementAndOpeningMeetTheIssueChecks) {
   EXPECT_LT(e.attachment_mm, 0.3);
   EXPECT_LE(e.max_sd_closed_mm, 0.0);
   EXPECT_LT(e.gap_mm, 2.5);
-  // Known limitation: one or two triangles next to a commissure can fold (reported).
-  EXPECT_LE(p.folded_triangles, 2);
-  std::printf("%s: %d folded triangle(s) of %lld\n", GetParam().c_str(), p.folded_triangles,
-              static_cast<long long>(p.valve->GetNumberOfCells()));
+  // No fold at all: none left in the valve, and none for the repair to undo either.
+  std::printf("%s: %d folded triangle(s) of %lld (%d before the repair), %d pulmo-fsi normal clashes\n", name.c_str(),
+              p.folded_triangles, static_cast<long long>(p.valve->GetNumberOfCells()), p.folded_before_repair,
+              fsi_normal_clashes(p.valve, points_of(p.valve), stored_normals(p.valve)));
+  EXPECT_EQ(p.folded_triangles, 0);
+  EXPECT_EQ(p.folded_before_repair, 0);
+  EXPECT_EQ(fsi_normal_clashes(p.valve, points_of(p.valve), stored_normals(p.valve)), 0);
 
   // Opening: nothing outside the lumen, orifice at least 60 % of the lumen area.
   vtkDataArray* g_t = tpl.surface->GetPointData()->GetArray("OpenDisplacement");
@@ -105,7 +149,7 @@ TEST_P(SyntheticPatient, PlacementAndOpeningMeetTheIssueChecks) {
     g_t->GetTuple(i, g.data());
     carried.push_back(p.transform.linear(g));
   }
-  const Opening o = open_valve(p.valve, carried, lumen, {});
+  const Opening o = open_valve(p.valve, carried, lumen, {}, name);
   vtkNew<vtkPolyData> open;
   open->DeepCopy(p.valve);
   Points y = points_of(p.valve);
@@ -113,10 +157,22 @@ TEST_P(SyntheticPatient, PlacementAndOpeningMeetTheIssueChecks) {
   set_points(open, y);
   const double sd_open = max_signed_distance(y, lumen);
   const Orifice orifice = orifice_area(open, lumen, p.centre, p.axis, 2.5e-4);
-  std::printf("%s: open max sd %.3f mm, orifice %.1f %% of %.1f mm^2\n", GetParam().c_str(), sd_open * 1e3,
-              100 * orifice.fraction(), orifice.lumen_area * 1e6);
+  std::printf("%s: open max sd %.3f mm, orifice %.1f %% of %.1f mm^2; open: %d folded triangle(s) (%d before the "
+              "repair), %d on the way (c = 1/4, 1/2, 3/4)\n", name.c_str(), sd_open * 1e3, 100 * orifice.fraction(),
+              orifice.lumen_area * 1e6, o.folded_open, o.folded_before_repair, o.folded_midway);
   EXPECT_LE(sd_open, 0.0);
   EXPECT_GE(orifice.fraction(), 0.6);
+  EXPECT_EQ(o.folded_open, 0);
+  EXPECT_EQ(o.folded_before_repair, 0);
+  EXPECT_EQ(fsi_normal_clashes(open, y, point_normals(open)), 0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Patients, SyntheticPatient, ::testing::Values("patient-a", "patient-b"));
+INSTANTIATE_TEST_SUITE_P(Patients, SyntheticPatient,
+                         ::testing::Combine(::testing::Values("patient-a", "patient-b"),
+                                            ::testing::Values("fine", "demo")),
+                         [](const auto& case_info) {
+                           std::string n = std::get<0>(case_info.param) + "_" + std::get<1>(case_info.param);
+                           for (auto& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
