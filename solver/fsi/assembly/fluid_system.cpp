@@ -1,11 +1,14 @@
 #include "solver/fsi/assembly/fluid_system.hpp"
 
+#include <algorithm>
+
 #include "solver/fsi/petsc_check.hpp"
 
 namespace pulmo::fsi::assembly {
 
-FluidSystem::FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs)
-    : mesh_(mesh), dofs_(dofs), bcs_(bcs) {
+FluidSystem::FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs,
+                         bool direct_insertion)
+    : mesh_(mesh), dofs_(dofs), bcs_(bcs), direct_insertion_(direct_insertion) {
   const PetscInt n_local = to_petsc<PetscInt>(dofs_per_node * static_cast<GlobalIndex>(mesh.n_owned));
   PULMO_PETSC(MatCreate(dofs.comm(), &matrix_));
   PULMO_PETSC(MatSetSizes(matrix_, n_local, n_local, PETSC_DETERMINE, PETSC_DETERMINE));
@@ -41,21 +44,7 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
   PULMO_PETSC(VecGetArray(rhs_local, &b));
   {
     dofs::GhostedArray prev(previous, true);
-    kernels::ElementSystem es;
-    std::array<Vec3, 8> x, u;
-    PetscInt idx[8];
-    for (size_t c = 0; c < mesh_.cells.size(); ++c) {
-      const auto& cell = mesh_.cells[c];
-      for (int a = 0; a < 8; ++a) {
-        x[a] = mesh_.points[cell[a]];
-        u[a] = prev.velocity(cell[a]);
-        idx[a] = cell[a];
-      }
-      kernels::assemble_vms_element(x, u, k, band ? band->cell(static_cast<LocalIndex>(c)) : nullptr, es);
-      PULMO_PETSC(MatSetValuesBlockedLocal(matrix_, 8, idx, 8, idx, es.matrix.data(), ADD_VALUES));
-      for (int a = 0; a < 8; ++a)
-        for (int i = 0; i < 4; ++i) b[4 * cell[a] + i] += es.rhs[4 * a + i];
-    }
+    add_cells(prev, k, band, b);
     // Neumann faces: traction -p n and backflow stabilisation.
     kernels::FaceSystem fs;
     std::array<Vec3, 4> fx, fu;
@@ -79,6 +68,7 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
   PULMO_PETSC(VecGhostUpdateEnd(rhs_, ADD_VALUES, SCATTER_REVERSE));
   PULMO_PETSC(MatAssemblyBegin(matrix_, MAT_FINAL_ASSEMBLY));
   PULMO_PETSC(MatAssemblyEnd(matrix_, MAT_FINAL_ASSEMBLY));
+  if (direct_insertion_ && block_offset_.empty()) build_insertion_map();
   // Dirichlet rows: identity, value in the rhs and in the initial guess.
   std::vector<PetscScalar> values;
   values.reserve(dirichlet_rows_.size());
@@ -94,6 +84,129 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
   PULMO_PETSC(VecSetValues(guess, nd, dirichlet_rows_.data(), values.data(), INSERT_VALUES));
   PULMO_PETSC(VecAssemblyBegin(guess));
   PULMO_PETSC(VecAssemblyEnd(guess));
+}
+
+namespace {
+// The diagonal and off-diagonal SeqAIJ parts of the matrix (one part on one rank).
+struct MatrixParts {
+  Mat diagonal = nullptr, off_diagonal = nullptr;
+  const PetscInt* off_columns = nullptr;  // global column of each off-diagonal column
+};
+MatrixParts matrix_parts(Mat m) {
+  MatrixParts p;
+  PetscBool mpi = PETSC_FALSE;
+  PULMO_PETSC(PetscObjectBaseTypeCompare(reinterpret_cast<PetscObject>(m), MATMPIAIJ, &mpi));
+  if (mpi)
+    PULMO_PETSC(MatMPIAIJGetSeqAIJ(m, &p.diagonal, &p.off_diagonal, &p.off_columns));
+  else
+    p.diagonal = m;
+  return p;
+}
+
+// Row starts and column indices of a SeqAIJ part (copies: PETSc's arrays stay PETSc's).
+void csr_structure(Mat part, std::vector<PetscInt>& rows, std::vector<PetscInt>& columns) {
+  PetscInt n = 0;
+  const PetscInt *ia = nullptr, *ja = nullptr;
+  PetscBool done = PETSC_FALSE;
+  PULMO_PETSC(MatGetRowIJ(part, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done));
+  require_internal(done == PETSC_TRUE, "pulmo-fsi: MatGetRowIJ gave no CSR structure");
+  rows.assign(ia, ia + n + 1);
+  columns.assign(ja, ja + ia[n]);
+  PULMO_PETSC(MatRestoreRowIJ(part, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done));
+}
+
+// Offset of `column` in row `row` (sorted columns), or -1.
+std::int32_t column_offset(const std::vector<PetscInt>& rows, const std::vector<PetscInt>& columns, PetscInt row,
+                           PetscInt column) {
+  const auto first = columns.begin() + rows[row], last = columns.begin() + rows[row + 1];
+  const auto it = std::lower_bound(first, last, column);
+  return it != last && *it == column ? static_cast<std::int32_t>(it - first) : -1;
+}
+}  // namespace
+
+void FluidSystem::build_insertion_map() {
+  const MatrixParts parts = matrix_parts(matrix_);
+  std::vector<PetscInt> diagonal_columns, off_columns;
+  csr_structure(parts.diagonal, diagonal_rows_, diagonal_columns);
+  if (parts.off_diagonal) csr_structure(parts.off_diagonal, off_diagonal_rows_, off_columns);
+  // Off-diagonal columns are local indices into off_columns (sorted global numbers).
+  std::vector<PetscInt> off_global(off_columns.size());
+  for (size_t i = 0; i < off_columns.size(); ++i) off_global[i] = parts.off_columns[off_columns[i]];
+  PetscInt first_row = 0, end_row = 0;
+  PULMO_PETSC(MatGetOwnershipRange(matrix_, &first_row, &end_row));
+  block_offset_.assign(64 * mesh_.cells.size(), -1);
+  for (size_t c = 0; c < mesh_.cells.size(); ++c) {
+    const auto& cell = mesh_.cells[c];
+    for (int a = 0; a < 8; ++a) {
+      if (cell[a] >= mesh_.n_owned) continue;  // a ghost row: PETSc's stash
+      const PetscInt row = dofs_per_node * cell[a];
+      require_internal(dofs_.global_dof(cell[a], 0) == first_row + row, "pulmo-fsi: owned rows are not contiguous");
+      for (int b = 0; b < 8; ++b) {
+        const auto column = static_cast<PetscInt>(dofs_.global_dof(cell[b], 0));
+        std::int32_t& slot = block_offset_[64 * c + 8 * a + b];
+        if (column >= first_row && column < end_row) {
+          slot = column_offset(diagonal_rows_, diagonal_columns, row, column - first_row);
+        } else {
+          const std::int32_t o = column_offset(off_diagonal_rows_, off_global, row, column);
+          slot = o < 0 ? -1 : -2 - o;
+        }
+        require_internal(slot != -1, "pulmo-fsi: a cell's node block is missing from the matrix pattern");
+      }
+    }
+  }
+}
+
+void FluidSystem::add_cells(const dofs::GhostedArray& prev, const kernels::FluidCoefficients& k,
+                            const riis::ValveBand* band, PetscScalar* b) {
+  const bool direct = !block_offset_.empty();
+  MatrixParts parts;
+  PetscScalar *diagonal = nullptr, *off_diagonal = nullptr;
+  if (direct) {
+    parts = matrix_parts(matrix_);
+    PULMO_PETSC(MatSeqAIJGetArray(parts.diagonal, &diagonal));
+    if (parts.off_diagonal) PULMO_PETSC(MatSeqAIJGetArray(parts.off_diagonal, &off_diagonal));
+  }
+  kernels::ElementSystem es;
+  std::array<Vec3, 8> x, u;
+  PetscInt idx[8];
+  constexpr int nd = kernels::element_dofs;
+  for (size_t c = 0; c < mesh_.cells.size(); ++c) {
+    const auto& cell = mesh_.cells[c];
+    for (int a = 0; a < 8; ++a) {
+      x[a] = mesh_.points[cell[a]];
+      u[a] = prev.velocity(cell[a]);
+      idx[a] = cell[a];
+    }
+    kernels::assemble_vms_element(x, u, k, band ? band->cell(static_cast<LocalIndex>(c)) : nullptr, es);
+    for (int a = 0; a < 8; ++a)
+      for (int i = 0; i < 4; ++i) b[4 * cell[a] + i] += es.rhs[4 * a + i];
+    if (!direct) {
+      PULMO_PETSC(MatSetValuesBlockedLocal(matrix_, 8, idx, 8, idx, es.matrix.data(), ADD_VALUES));
+      continue;
+    }
+    const std::int32_t* offset = &block_offset_[64 * c];
+    for (int a = 0; a < 8; ++a) {
+      if (offset[8 * a] == -1) {  // ghost row: its 4 rows x 32 columns are contiguous in es
+        PULMO_PETSC(MatSetValuesBlockedLocal(matrix_, 1, &idx[a], 8, idx, &es.matrix[4 * a * nd], ADD_VALUES));
+        continue;
+      }
+      for (int i = 0; i < 4; ++i) {
+        const PetscInt row = 4 * cell[a] + i;
+        const double* e = &es.matrix[(4 * a + i) * nd];
+        PetscScalar* drow = diagonal + diagonal_rows_[row];
+        PetscScalar* orow = off_diagonal ? off_diagonal + off_diagonal_rows_[row] : nullptr;
+        for (int bn = 0; bn < 8; ++bn) {
+          const std::int32_t o = offset[8 * a + bn];
+          PetscScalar* dst = o >= 0 ? drow + o : orow + (-2 - o);
+          for (int j = 0; j < 4; ++j) dst[j] += e[4 * bn + j];
+        }
+      }
+    }
+  }
+  if (direct) {
+    PULMO_PETSC(MatSeqAIJRestoreArray(parts.diagonal, &diagonal));
+    if (parts.off_diagonal) PULMO_PETSC(MatSeqAIJRestoreArray(parts.off_diagonal, &off_diagonal));
+  }
 }
 
 std::map<int, FluidSystem::BoundaryMeasures> FluidSystem::measure_boundaries(Vec x) const {

@@ -4,10 +4,16 @@
 // every step (MAT_KEEP_NONZERO_PATTERN, new nonzeros are an error), and a ghosted
 // right-hand side. Then the boundary conditions: traction and backflow on pressure
 // faces, Dirichlet rows (wall, inlets) replaced by identity rows. Collective.
+// Direct insertion (issue 11): the pattern never changes, so after the first assembly each
+// cell's 8 x 8 node blocks get their positions in PETSc's CSR value arrays once, and from
+// then on the element matrices of owned rows are added there directly (rows of ghost nodes
+// still go through MatSetValuesBlockedLocal and PETSc's stash). Same values, same order.
 #pragma once
 #include <petscmat.h>
 
+#include <cstdint>
 #include <map>
+#include <vector>
 
 #include "solver/fsi/bc/boundary_conditions.hpp"
 #include "solver/fsi/dofs/dof_map.hpp"
@@ -18,7 +24,8 @@ namespace pulmo::fsi::assembly {
 
 class FluidSystem {
  public:
-  FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs);
+  FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs,
+              bool direct_insertion = true);
   ~FluidSystem();
   FluidSystem(const FluidSystem&) = delete;
   FluidSystem& operator=(const FluidSystem&) = delete;
@@ -41,6 +48,15 @@ class FluidSystem {
   const mesh::LocalMesh& mesh_;
   const dofs::DofMap& dofs_;
   const bc::BoundaryConditions& bcs_;
+  void add_cells(const dofs::GhostedArray& prev, const kernels::FluidCoefficients& k, const riis::ValveBand* band,
+                 PetscScalar* b);
+  void build_insertion_map();
+  bool direct_insertion_ = true;
+  // Per cell and node pair (a, b), row-major: the offset of the block's first column in
+  // its row of the diagonal part (>= 0), of the off-diagonal part (-2 - offset), or -1
+  // for a ghost row. Row starts of both parts, local rows.
+  std::vector<std::int32_t> block_offset_;
+  std::vector<PetscInt> diagonal_rows_, off_diagonal_rows_;
   Mat matrix_ = nullptr;
   Vec rhs_ = nullptr;
   std::vector<LocalIndex> dirichlet_nodes_;  // owned local nodes

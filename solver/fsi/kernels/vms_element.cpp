@@ -2,7 +2,40 @@
 
 #include <cmath>
 
+#include <Eigen/LU>
+
 namespace pulmo::fsi::kernels {
+namespace {
+using Row8 = Eigen::Matrix<double, 1, 8>;
+using Mat38 = Eigen::Matrix<double, 3, 8>;
+
+// The reference cube's shape functions and gradients at the 8 Gauss points: the same
+// for every cell, computed once.
+struct ReferenceHex {
+  std::array<Row8, 8> n;
+  std::array<Mat38, 8> dn;
+};
+const ReferenceHex& reference_hex() {
+  static const ReferenceHex r = [] {
+    ReferenceHex h;
+    const auto& quad = hex_gauss_2x2x2();
+    for (int q = 0; q < 8; ++q) {
+      const auto n = hex_shape(quad[q].xi);
+      const auto dn = hex_shape_gradients(quad[q].xi);
+      for (int a = 0; a < 8; ++a) {
+        h.n[q][a] = n[a];
+        h.dn[q].col(a) = dn[a];
+      }
+    }
+    return h;
+  }();
+  return r;
+}
+
+using M8 = Eigen::Matrix<double, 8, 8>;
+using M8x24 = Eigen::Matrix<double, 8, 24>;
+using V8 = Eigen::Matrix<double, 8, 1>;
+}  // namespace
 
 double tau_m(const FluidCoefficients& k, const Vec3& w, const Mat3& metric, double sigma) {
   const double rho = k.density, mu = k.viscosity;
@@ -12,9 +45,9 @@ double tau_m(const FluidCoefficients& k, const Vec3& w, const Mat3& metric, doub
   return 1.0 / std::sqrt(s);
 }
 
-void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
-                          const std::array<Vec3, nodes_per_hex>& u_prev,
-                          const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out) {
+void assemble_vms_element_reference(const std::array<Vec3, nodes_per_hex>& x,
+                                    const std::array<Vec3, nodes_per_hex>& u_prev, const FluidCoefficients& k,
+                                    const ResistiveData* valve, ElementSystem& out) {
   out.matrix.fill(0.0);
   out.rhs.fill(0.0);
   const double rho = k.density, mu = k.viscosity, rdt = rho / k.dt;
@@ -69,6 +102,86 @@ void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
         rc[3] += dv * tm * ga.dot(gb);
       }
     }
+  }
+}
+
+void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
+                          const std::array<Vec3, nodes_per_hex>& u_prev,
+                          const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out) {
+  // The same terms as assemble_vms_element_reference (see there for each one's origin),
+  // written as sums over the Gauss points q of products of per-point 8-vectors: with the
+  // point values stacked as rows of 8 x 8 (point x node) matrices, each kind of term of the
+  // element matrix is one small matrix product X^T diag(weight) Y (vectorised by Eigen),
+  // scattered once into the 32 x 32 matrix.
+  const double rho = k.density, mu = k.viscosity, rdt = rho / k.dt;
+  const auto& ref = reference_hex();
+  const auto& quad = hex_gauss_2x2x2();
+  Mat38 xs, us;
+  for (int a = 0; a < 8; ++a) {
+    xs.col(a) = x[a];
+    us.col(a) = u_prev[a];
+  }
+  const bool active = valve && valve->active;
+  M8x24 grad;        // row q: dN/dx, dN/dy, dN/dz at point q (8 nodes each)
+  M8 shape, op, test, conv;  // row q: N, operator of r_M on N, N + tau_M conv, rho w.grad N
+  V8 dv, dv_tc, dv_tm;
+  Eigen::Matrix<double, 8, 3> known;  // row q: rho/dt u^{n-1} + sigma u_Gamma
+  for (int q = 0; q < 8; ++q) {
+    const Row8& n = ref.n[q];
+    const Mat3 jac = xs * ref.dn[q].transpose();
+    dv[q] = jac.determinant() * quad[q].weight;
+    const Mat3 jinv_t = jac.inverse().transpose();
+    const Mat38 g = jinv_t * ref.dn[q];  // dN_a/dx_i in column a
+    const Vec3 w = us * n.transpose();
+    const double sigma = active ? valve->sigma[q] : 0.0;
+    double tm = 0, tc = 0;
+    if (k.supg_pspg) {
+      tm = tau_m(k, w, jinv_t * jinv_t.transpose(), k.resistive_tau ? sigma : 0.0);
+      tc = 1.0 / (tm * (jinv_t * Vec3::Ones()).squaredNorm());
+    }
+    for (int i = 0; i < 3; ++i) grad.block<1, 8>(q, 8 * i) = g.row(i);
+    shape.row(q) = n;
+    conv.row(q) = rho * (w.transpose() * g);
+    op.row(q) = (rdt + sigma) * n + conv.row(q);
+    test.row(q) = n + tm * conv.row(q);
+    known.row(q) = (rdt * w + (active ? valve->sigma_u_gamma[q] : Vec3::Zero())).transpose();
+    dv_tc[q] = dv[q] * tc;
+    dv_tm[q] = dv[q] * tm;
+  }
+  const Eigen::Matrix<double, 24, 8> grad_dv = (dv.asDiagonal() * grad).transpose();
+  const Eigen::Matrix<double, 24, 8> grad_tm = (dv_tm.asDiagonal() * grad).transpose();
+  const Eigen::Matrix<double, 24, 24> gg = grad_dv * grad;                                 // G_i(a) G_j(b)
+  const Eigen::Matrix<double, 24, 24> tgg = (dv_tc.asDiagonal() * grad).transpose() * grad;  // tau_C weight
+  const Eigen::Matrix<double, 24, 8> g_n = grad_dv * shape;                                 // G_i(a) N(b)
+  const Eigen::Matrix<double, 24, 8> g_op = grad_tm * op;                                   // tau_M G_i(a) op(b)
+  const Eigen::Matrix<double, 8, 24> conv_g = (dv_tm.asDiagonal() * conv).transpose() * grad;  // tau_M conv(a) G_i(b)
+  M8 pp = M8::Zero();
+  for (int i = 0; i < 3; ++i) pp.noalias() += grad_tm.block<8, 8>(8 * i, 0) * grad.block<8, 8>(0, 8 * i);
+  const M8 diagonal = (dv.asDiagonal() * test).transpose() * op +
+                      mu * (gg.block<8, 8>(0, 0) + gg.block<8, 8>(8, 8) + gg.block<8, 8>(16, 16));
+  const Eigen::Matrix<double, 8, 3> rhs_u = test.transpose() * (dv.asDiagonal() * known);
+  const V8 rhs_p = grad_tm.block<8, 8>(0, 0) * known.col(0) + grad_tm.block<8, 8>(8, 0) * known.col(1) +
+                   grad_tm.block<8, 8>(16, 0) * known.col(2);
+  constexpr int nd = element_dofs;
+  for (int a = 0; a < 8; ++a)
+    for (int b = 0; b < 8; ++b) {
+      double* row = &out.matrix[(4 * a) * nd + 4 * b];
+      for (int i = 0; i < 3; ++i) {
+        double* r = row + i * nd;
+        for (int j = 0; j < 3; ++j) {
+          double v = tgg(8 * i + a, 8 * j + b);
+          if (k.symmetric_viscous) v += mu * gg(8 * j + a, 8 * i + b);
+          r[j] = v + (i == j ? diagonal(a, b) : 0.0);
+        }
+        r[3] = conv_g(a, 8 * i + b) - g_n(8 * i + a, b);
+      }
+      double* rc = row + 3 * nd;
+      for (int j = 0; j < 3; ++j) rc[j] = g_n(8 * j + b, a) + g_op(8 * j + a, b);
+      rc[3] = pp(a, b);
+    }
+  for (int a = 0; a < 8; ++a) {
+    for (int i = 0; i < 3; ++i) out.rhs[4 * a + i] = rhs_u(a, i);
+    out.rhs[4 * a + 3] = rhs_p[a];
   }
 }
 

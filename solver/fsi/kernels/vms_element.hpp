@@ -46,6 +46,12 @@ void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
                           const std::array<Vec3, nodes_per_hex>& u_prev,
                           const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out);
 
+// The same element system, computed term by term per Gauss point and node pair (the
+// first implementation, kept as the reference the optimised kernel is tested against).
+void assemble_vms_element_reference(const std::array<Vec3, nodes_per_hex>& x,
+                                    const std::array<Vec3, nodes_per_hex>& u_prev, const FluidCoefficients& k,
+                                    const ResistiveData* valve, ElementSystem& out);
+
 // tau_M at one point (exposed for tests).
 double tau_m(const FluidCoefficients& k, const Vec3& w, const Mat3& metric, double sigma);
 

@@ -63,6 +63,8 @@ class ValveLibrarySurface : public ImmersedSurface {
   void update(double c) override { level_set_.update(c); }
   std::array<double, 6> bounding_box(double margin) const override { return level_set_.bounding_box(margin); }
   BandSample evaluate(const Vec3& x, double eps) const override { return level_set_.evaluate(x, eps); }
+  bool near(const Vec3& x, double radius) const override { return level_set_.near(x, radius); }
+  BandSample evaluate_in_band(const Vec3& x, double eps) const override { return level_set_.evaluate_in_band(x, eps); }
   Vec3 mean_normal() const override { return mean_normal_; }
   Vec3 centroid() const override { return centroid_; }
   std::string source() const override { return surface_.source; }

@@ -5,6 +5,7 @@
 // check of the resistive terms that needs no valve file).
 #pragma once
 #include <array>
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -21,6 +22,12 @@ class ImmersedSurface {
   virtual void update(double c) = 0;  // move to closed + c g
   virtual std::array<double, 6> bounding_box(double margin) const = 0;
   virtual BandSample evaluate(const Vec3& x, double eps) const = 0;
+  // The narrow-band shortcuts (issue 11): whether any surface point is closer to x than
+  // `radius` (false: a cell with centre x and half-diagonal radius - eps has no band
+  // point), and evaluate for a point that may be out of the band, which then needs no
+  // exact distance (in_band = false, phi unspecified). Defaults: the exact evaluate.
+  virtual bool near(const Vec3& x, double radius) const { return std::abs(evaluate(x, radius).phi) <= radius; }
+  virtual BandSample evaluate_in_band(const Vec3& x, double eps) const { return evaluate(x, eps); }
   // Area-weighted mean of the oriented normal and the centroid of the closed surface.
   virtual Vec3 mean_normal() const = 0;
   virtual Vec3 centroid() const = 0;

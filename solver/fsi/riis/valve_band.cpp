@@ -1,5 +1,6 @@
 #include "solver/fsi/riis/valve_band.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -63,11 +64,18 @@ void ValveBand::rebuild() {
     std::array<Vec3, 8> sg;
     sg.fill(Vec3::Zero());
     bool any = false;
+    Vec3 centre = Vec3::Zero();
+    for (int a = 0; a < 8; ++a) centre += 0.125 * x[a];
+    double half_diagonal = 0;
+    for (int a = 0; a < 8; ++a) half_diagonal = std::max(half_diagonal, (x[a] - centre).norm());
     for (size_t k = 0; k < surfaces_.size(); ++k) {
       if (!boxes_meet(cb, boxes[k])) continue;
+      // The Gauss points lie within half_diagonal of the centre: one cheap test per cell,
+      // then the band-only evaluation (no exact distance for points out of the band).
+      if (p_.band_shortcuts && !surfaces_[k]->near(centre, eps + half_diagonal)) continue;
       for (int q = 0; q < 8; ++q) {
         const auto geo = kernels::hex_geometry(x, quad[q].xi);
-        const auto s = surfaces_[k]->evaluate(geo.x, eps);
+        const auto s = p_.band_shortcuts ? surfaces_[k]->evaluate_in_band(geo.x, eps) : surfaces_[k]->evaluate(geo.x, eps);
         if (!s.in_band) continue;
         const double delta = smeared_delta(s.phi, eps);
         if (delta <= 0) continue;

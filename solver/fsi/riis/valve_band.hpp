@@ -17,6 +17,7 @@ struct BandParameters {
   double resistance = 1e4;      // R [kg/(m s)]
   double half_thickness = 2.5e-3;  // eps [m]
   double velocity_fraction = 0;    // eta
+  bool band_shortcuts = true;      // near() per cell + evaluate_in_band (same band, faster)
 };
 
 class ValveBand {

@@ -20,6 +20,26 @@ void declare_parameters(Parameters& prm) {
       .text("linear solver/petsc options", "",
             "more PETSc options, e.g. '-ksp_monitor -fieldsplit_1_pc_hypre_boomeramg_strong_threshold 0.5'; the "
             "command line overrides them")
+      .integer("linear solver/preconditioner rebuild every", 20,
+               "rebuild the SIMPLE preconditioner (selfp Schur matrix and its AMG hierarchy) at least every N "
+               "steps and reuse it in between, where the matrix changes little (dt small); 1 = every step",
+               1, 1000000)
+      .real("linear solver/preconditioner rebuild growth", 1.5, "",
+            "rebuild the preconditioner at the next step once GMRES needs more than this factor times the "
+            "iterations of the step that built it",
+            1.0)
+      .real("linear solver/preconditioner rebuild opening change", 0.05, "",
+            "rebuild the preconditioner once the valve opening has moved by more than this since it was built, "
+            "or the valve appeared or vanished (the resistive term changes the matrix most)",
+            0.0)
+      .text("linear solver/amg options",
+            "-fieldsplit_1_pc_hypre_boomeramg_coarsen_type HMIS -fieldsplit_1_pc_hypre_boomeramg_interp_type ext+i "
+            "-fieldsplit_1_pc_hypre_boomeramg_P_max 4 -fieldsplit_1_pc_hypre_boomeramg_strong_threshold 0.5",
+            "BoomerAMG options of the Schur block (fieldsplit_1): HMIS coarsening with ext+i interpolation "
+            "keeps the operator complexity of the 125-point selfp matrix low; empty = hypre's defaults")
+      .boolean("linear solver/direct matrix insertion", true,
+               "add element matrices straight into PETSc's CSR arrays at positions found once (the pattern is "
+               "fixed); false: MatSetValuesBlockedLocal for every cell (same values, slower)")
       .boolean("linear solver/fail on no convergence", false,
                "stop with exit 3 when GMRES reaches the iteration limit (otherwise a warning)");
 }
@@ -52,6 +72,10 @@ void insert_petsc_options(const Parameters& prm, const std::string& command_line
   // The command line first: what it sets wins.
   for (const auto& [name, value] : parse_options(command_line_options))
     PULMO_PETSC(PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()));
+  // PETSc was initialised without arguments: -log_view from here must start the log.
+  PetscBool log_view = PETSC_FALSE;
+  PULMO_PETSC(PetscOptionsHasName(nullptr, nullptr, "-log_view", &log_view));
+  if (log_view) PULMO_PETSC(PetscLogDefaultBegin());
   for (const auto& [name, value] : parse_options(prm.get_text("linear solver/petsc options")))
     insert_unless_set(name, value);
   insert_unless_set("-ksp_type", "gmres");
@@ -68,6 +92,8 @@ void insert_petsc_options(const Parameters& prm, const std::string& command_line
   insert_unless_set("-fieldsplit_1_ksp_type", "preonly");
   insert_unless_set("-fieldsplit_1_pc_type", "hypre");
   insert_unless_set("-fieldsplit_1_pc_hypre_type", "boomeramg");
+  for (const auto& [name, value] : parse_options(prm.get_text("linear solver/amg options")))
+    insert_unless_set(name, value);
 }
 
 LinearSolver::LinearSolver(const dofs::DofMap& dofs, const Parameters&) {
@@ -81,9 +107,14 @@ LinearSolver::~LinearSolver() {
   ISDestroy(&pressure_);
 }
 
-LinearSolver::Result LinearSolver::solve(Mat a, Vec b, Vec x) {
+LinearSolver::Result LinearSolver::solve(Mat a, Vec b, Vec x, bool rebuild_preconditioner) {
   Result r;
   double t0 = MPI_Wtime();
+  // Reuse keeps the PC (and inside it the fieldsplit sub-matrices, selfp and BoomerAMG)
+  // built from an earlier matrix; GMRES itself always applies the current matrix `a`,
+  // so the solution still meets the tolerance of this step's system.
+  const bool rebuild = rebuild_preconditioner || !configured_;
+  PULMO_PETSC(KSPSetReusePreconditioner(ksp_, rebuild ? PETSC_FALSE : PETSC_TRUE));
   PULMO_PETSC(KSPSetOperators(ksp_, a, a));
   if (!configured_) {
     PULMO_PETSC(KSPSetInitialGuessNonzero(ksp_, PETSC_TRUE));
@@ -109,6 +140,7 @@ LinearSolver::Result LinearSolver::solve(Mat a, Vec b, Vec x) {
   KSPConvergedReason reason;
   PULMO_PETSC(KSPGetConvergedReason(ksp_, &reason));
   r.iterations = static_cast<int>(its);
+  r.preconditioner_rebuilt = rebuild;
   r.converged = reason > 0;
   r.reason = KSPConvergedReasons[reason];
   return r;

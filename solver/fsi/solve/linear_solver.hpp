@@ -33,9 +33,12 @@ class LinearSolver {
     bool converged = false;
     std::string reason;
     double setup_s = 0, solve_s = 0;
+    bool preconditioner_rebuilt = false;
   };
-  // Solves A x = b with x as the initial guess. Collective.
-  Result solve(Mat a, Vec b, Vec x);
+  // Solves A x = b with x as the initial guess. Collective. With
+  // rebuild_preconditioner = false the preconditioner of an earlier call is reused (the
+  // first call always builds it).
+  Result solve(Mat a, Vec b, Vec x, bool rebuild_preconditioner = true);
 
  private:
   KSP ksp_ = nullptr;

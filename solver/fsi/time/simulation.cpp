@@ -69,6 +69,7 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   bp.resistance = prm.get_real("valve/resistance");
   bp.half_thickness = prm.get_real("valve/half thickness");
   bp.velocity_fraction = prm.get_real("valve/velocity fraction");
+  bp.band_shortcuts = prm.get_bool("valve/band shortcuts");
   band_ = std::make_unique<riis::ValveBand>(local_, std::move(in.surfaces), bp);
   // 4. State: at rest, or from a checkpoint.
   x_ = dofs_->create_ghosted_vector();
@@ -97,7 +98,8 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
     log::info("pulmo-fsi: restarting from '{}' at step {} (t = {} s)", in.restart_folder, step_, t_);
   }
   check_valves();
-  system_ = std::make_unique<assembly::FluidSystem>(local_, *dofs_, *bcs_);
+  system_ = std::make_unique<assembly::FluidSystem>(local_, *dofs_, *bcs_,
+                                                    prm.get_bool("linear solver/direct matrix insertion"));
   solver_ = std::make_unique<solve::LinearSolver>(*dofs_, prm);
   output_ = std::make_unique<io::RunOutput>(comm, in.output_folder, local_);
 }
@@ -128,6 +130,20 @@ void Simulation::check_valves() {
                                 s->source(), bcs_->boundary(upstream_tag_).name));
     }
   }
+#ifdef PULMO_HAVE_FSI_VALVE
+  // Full FSI (issue 8): the elastic term must pull towards closure for every c in (0, 1]
+  // (model-notes section 4); refuse parameters that would push the valve open instead.
+  if (motion_->needs_integrals())
+    for (const auto& file : valve_files_) {
+      const auto shape = valve::tabulate_valve_shape(valve::read_valve_surface(file, true), 10);
+      const double gamma = prm_.get_real("valve/elasticity"), h0 = prm_.get_real("valve/initial curvature term");
+      const double mean = valve::check_elastic_sign(shape, gamma, h0, file);
+      log::info("pulmo-fsi: valve '{}': mean of H - H_hat - H0 >= {:.4g} 1/m over c in (0, 1]; the closed valve "
+                "opens once the fluid force exceeds gamma E(0) = {:.4g} N (a uniform jump of {:.4g} Pa)",
+                file, mean, gamma * (shape[0].curvature_change - h0 * shape[0].area),
+                gamma * (shape[0].curvature_change / shape[0].area - h0));
+    }
+#endif
   band_->update(motion_->geometric_opening(valve_.c), true, 0.0);
   const double cells = allreduce(comm_, static_cast<double>(band_->cells_in_band()), MPI_SUM);
   require_input(cells > 0, fmt::format("the valve band (|phi| <= eps = {} m) meets no cell of the mesh '{}': the valve "
@@ -158,7 +174,7 @@ riis::ValveIntegrals Simulation::valve_integrals() const {
     for (int a = 0; a < 8; ++a) pts[a] = local_.points[cell[a]];
     const auto geo = kernels::hex_geometry(pts, quad[s.q].xi);
     for (const auto& surface : band_->surfaces()) {
-      const auto sample = surface->evaluate(geo.x, vp.eps);
+      const auto sample = surface->evaluate_in_band(geo.x, vp.eps);
       if (!sample.in_band) continue;
       double p = 0;
       kernels::Mat3 grad_u = kernels::Mat3::Zero();
@@ -170,15 +186,19 @@ riis::ValveIntegrals Simulation::valve_integrals() const {
       valve::accumulate_valve_integrals(sample, geo.det_j * quad[s.q].weight, snn, vp, sums);
     }
   }
-  double local[5] = {sums.fluid, sums.elastic, sums.mass, sums.mass_scale, sums.area}, global[5];
-  MPI_Allreduce(local, global, 5, MPI_DOUBLE, MPI_SUM, comm_);
+  double local[7] = {sums.fluid,      sums.elastic,     sums.mass,         sums.mass_scale,
+                     sums.area,       sums.side_weight, sums.stress_moment},
+         global[7];
+  MPI_Allreduce(local, global, 7, MPI_DOUBLE, MPI_SUM, comm_);
   sums.fluid = global[0];
   sums.elastic = global[1];
   sums.mass = global[2];
   sums.mass_scale = global[3];
   sums.area = global[4];
+  sums.side_weight = global[5];
+  sums.stress_moment = global[6];
   valve::check_valve_mass(sums, valve_files_.empty() ? std::string("valve") : valve_files_.front());
-  in.fluid = sums.fluid;
+  in.fluid = valve::fluid_force(sums);  // gauge invariant (valve_dynamics.hpp)
   in.elastic = sums.elastic;
   in.mass = sums.mass;
 #endif
@@ -253,6 +273,23 @@ void Simulation::write_outputs(long step, double t) {
   ++outputs_written_;
 }
 
+bool Simulation::preconditioner_due(long n, int last_iterations) const {
+  if (pc_.force || n - pc_.built_step >= prm_.get_int("linear solver/preconditioner rebuild every")) return true;
+  if (last_iterations > prm_.get_real("linear solver/preconditioner rebuild growth") * pc_.iterations) return true;
+  if (band_->empty()) return false;
+  return motion_->surface_present(valve_.c) != pc_.present ||
+         std::abs(motion_->geometric_opening(valve_.c) - pc_.opening) >
+             prm_.get_real("linear solver/preconditioner rebuild opening change");
+}
+
+void Simulation::preconditioner_built(long n, int iterations) {
+  pc_.force = false;
+  pc_.built_step = n;
+  pc_.iterations = std::max(1, iterations);
+  pc_.opening = motion_->geometric_opening(valve_.c);
+  pc_.present = motion_->surface_present(valve_.c);
+}
+
 std::vector<double> Simulation::solution() const { return io::gather_solution(comm_, local_, x_); }
 
 nlohmann::json Simulation::run() {
@@ -271,8 +308,10 @@ nlohmann::json Simulation::run() {
     for (const char* c : {"ode_fluid", "ode_elastic", "ode_mass", "ode_rhs"}) columns.push_back(c);
   if (!restarted_) write_outputs(0, t_);
   StepTimes total;
-  long total_its = 0, steps_done = 0, level_set_updates = 0;
+  long total_its = 0, steps_done = 0, level_set_updates = 0, pc_builds = 0;
+  int last_its = 0;
   int max_its = 0;
+  double valve_ode_s = 0;  // Full FSI: time in the ODE integrals, summed over the steps
   nlohmann::json events = nlohmann::json::array();
   double last_jump = 0;
   nlohmann::json last_boundaries = nlohmann::json::object();
@@ -285,7 +324,11 @@ nlohmann::json Simulation::run() {
     const double t_prev = t_, t = t0_ + n * dt_;
     // Algorithm 1, steps 1-2.
     riis::ValveIntegrals integrals;
-    if (full_fsi) integrals = valve_integrals();
+    if (full_fsi) {
+      const double t_ode = MPI_Wtime();
+      integrals = valve_integrals();
+      valve_ode_s += MPI_Wtime() - t_ode;  // the Full FSI extra cost (issue 8 benchmark)
+    }
     const riis::ValveState before = valve_;
     valve_ = motion_->advance(valve_, t_prev, dt_, integrals);
     // Valve events: c leaves a bound, reaches the other.
@@ -307,7 +350,12 @@ nlohmann::json Simulation::run() {
     t1 = MPI_Wtime();
     system_->assemble(t, x_prev_, coefficients_, band_->empty() ? nullptr : band_.get(), x_);
     st.assembly = MPI_Wtime() - t1;
-    const auto r = solver_->solve(system_->matrix(), system_->rhs(), x_);
+    const auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, preconditioner_due(n, last_its));
+    last_its = r.iterations;
+    if (r.preconditioner_rebuilt) {
+      preconditioner_built(n, r.iterations);
+      ++pc_builds;
+    }
     st.setup = r.setup_s;
     st.solve = r.solve_s;
     step_ = n;
@@ -345,8 +393,10 @@ nlohmann::json Simulation::run() {
       last_boundaries[b.name] = {{"flow_rate", measures.at(b.tag).flow_rate},
                                  {"mean_pressure", measures.at(b.tag).mean_pressure}};
     if (n % every == 0 || n == n_steps_) write_outputs(n, t);
-    if (n % checkpoint_every == 0 || n == n_steps_)
+    if (n % checkpoint_every == 0 || n == n_steps_) {
       io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, checkpoint_state());
+      pc_.force = true;  // a run restarted from here builds its preconditioner afresh: so do we
+    }
     st.output = MPI_Wtime() - t1;
     st.total = MPI_Wtime() - step_start;
     std::vector<double> row = {t, valve_.c, valve_.dc_dt};
@@ -356,7 +406,8 @@ nlohmann::json Simulation::run() {
     row.insert(row.end(), {static_cast<double>(r.iterations), st.total, st.assembly, st.level_set, st.setup, st.solve,
                            st.output});
     if (full_fsi)
-      row.insert(row.end(), {integrals.fluid, integrals.elastic, integrals.mass, motion_->last_forcing()});
+      row.insert(row.end(), {integrals.fluid, prm_.get_real("valve/elasticity") * integrals.elastic, integrals.mass,
+                             motion_->last_forcing()});  // ode_elastic = gamma E [N] (pipeline/README.md)
     output_->monitor_row(columns, row);
     total.assembly += st.assembly;
     total.level_set += st.level_set;
@@ -382,6 +433,8 @@ nlohmann::json Simulation::run() {
     }
   }
   const double wall = MPI_Wtime() - wall_start;
+  MatInfo matrix_info;
+  PULMO_PETSC(MatGetInfo(system_->matrix(), MAT_GLOBAL_SUM, &matrix_info));
   const double per = steps_done > 0 ? 1.0 / steps_done : 0.0;
   nlohmann::json summary = {{"unit", "SI"},
                             {"steps", step_},
@@ -397,6 +450,8 @@ nlohmann::json Simulation::run() {
                             {"krylov_its_mean", static_cast<double>(total_its) * per},
                             {"krylov_its_max", max_its},
                             {"level_set_updates", level_set_updates},
+                            {"preconditioner_builds", pc_builds},
+                            {"matrix_nonzeros", static_cast<double>(matrix_info.nz_used)},
                             {"mean_step_s",
                              {{"total", total.total * per},
                               {"assembly", total.assembly * per},
@@ -404,6 +459,7 @@ nlohmann::json Simulation::run() {
                               {"pc_setup", total.setup * per},
                               {"solve", total.solve * per},
                               {"output", total.output * per}}}};
+  if (full_fsi) summary["mean_step_s"]["valve_ode"] = valve_ode_s * per;
   output_->write_summary(summary);
   log::info("pulmo-fsi: {} steps to t = {:.6g} s in {:.1f} s ({:.3f} s/step, {:.1f} GMRES iterations/step)", steps_done,
             t_, wall, total.total * per, static_cast<double>(total_its) * per);

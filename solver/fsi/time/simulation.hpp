@@ -52,6 +52,12 @@ class Simulation {
   void check_solution(long step, double t);
   io::CheckpointState checkpoint_state() const;
   void write_outputs(long step, double t);
+  // Whether step n rebuilds the preconditioner (linear solver/preconditioner rebuild *):
+  // on the first step of every run segment and after every checkpoint, so a restart
+  // repeats the uninterrupted run's schedule exactly; otherwise when it is N steps old,
+  // GMRES slowed down, or the valve moved.
+  bool preconditioner_due(long n, int last_iterations) const;
+  void preconditioner_built(long n, int iterations);
 
   MPI_Comm comm_;
   const Parameters& prm_;
@@ -72,6 +78,13 @@ class Simulation {
   long step_ = 0, n_steps_ = 0, outputs_written_ = 0;
   int upstream_tag_ = -1;
   bool restarted_ = false;
+  struct PreconditionerAge {
+    bool force = true;  // first step of the segment, or a checkpoint was just written
+    long built_step = 0;
+    int iterations = 1;  // GMRES iterations of the step that built it
+    double opening = 0;
+    bool present = true;
+  } pc_;
 };
 
 }  // namespace pulmo::fsi::time

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Geometry>
 #include <fmt/format.h>
@@ -62,6 +63,8 @@ ValveIntegrals& ValveIntegrals::operator+=(const ValveIntegrals& o) {
   mass += o.mass;
   mass_scale += o.mass_scale;
   area += o.area;
+  side_weight += o.side_weight;
+  stress_moment += o.stress_moment;
   return *this;
 }
 
@@ -81,6 +84,13 @@ void accumulate_valve_integrals(const BandSample& sample, double weight, double 
   sums.mass_scale += std::abs(rho_gamma) * sample.g.norm() * wd;
   sums.elastic += (sample.curvature - sample.reference_curvature - p.initial_curvature) * wd;
   sums.area += wd;
+  sums.side_weight += 2.0 * side * wd;
+  sums.stress_moment += normal_stress_value * wd;
+}
+
+double fluid_force(const ValveIntegrals& sums) {
+  if (!(sums.area > 0)) return sums.fluid;
+  return sums.fluid - sums.side_weight * sums.stress_moment / sums.area;
 }
 
 void check_valve_mass(const ValveIntegrals& sums, const std::string& valve_file) {
@@ -105,7 +115,7 @@ void check_valve_mass(const ValveIntegrals& sums, const std::string& valve_file)
 
 double valve_forcing(const ValveIntegrals& sums, double gamma, const std::string& valve_file) {
   check_valve_mass(sums, valve_file);
-  return (sums.fluid - gamma * sums.elastic) / sums.mass;
+  return (fluid_force(sums) - gamma * sums.elastic) / sums.mass;
 }
 
 namespace {
@@ -133,6 +143,60 @@ double opening_flux_surface_integral(const ValveLevelSet& ls) {
   const auto& n = ls.vertex_normals();
   if (g.size() != n.size()) return 0.0;
   return surface_integral(ls, [&](int i) { return g[i].dot(n[i]); });
+}
+
+}  // namespace pulmo::fsi::valve
+
+namespace pulmo::fsi::valve {
+
+std::vector<ValveShapeRow> tabulate_valve_shape(const ValveSurface& surface, int n) {
+  if (n < 1) throw InternalError(fmt::format("tabulate_valve_shape: {} intervals", n));
+  ValveLevelSet ls(surface);
+  std::vector<ValveShapeRow> rows;
+  for (int i = 0; i <= n; ++i) {
+    ValveShapeRow r;
+    r.c = static_cast<double>(i) / n;
+    ls.update(r.c);
+    r.area = ls.area();
+    r.curvature_change = elastic_surface_integral(ls, 0.0);
+    r.opening_flux = opening_flux_surface_integral(ls);
+    r.min_change = std::numeric_limits<double>::infinity();
+    r.max_change = -r.min_change;
+    const auto& h = ls.vertex_curvature();
+    const auto& h_hat = ls.reference_vertex_curvature();
+    for (size_t v = 0; v < h.size(); ++v) {
+      if (surface.free_edge[v] || surface.attachment[v]) continue;  // one-sided fits there
+      r.min_change = std::min(r.min_change, h[v] - h_hat[v]);
+      r.max_change = std::max(r.max_change, h[v] - h_hat[v]);
+    }
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+double check_elastic_sign(const std::vector<ValveShapeRow>& shape, double gamma, double initial_curvature,
+                          const std::string& valve_file) {
+  double min_mean = std::numeric_limits<double>::infinity();
+  double h0_bound = std::numeric_limits<double>::infinity();  // E > 0 for all c needs H0 < this
+  const ValveShapeRow* worst = nullptr;
+  for (const auto& r : shape) {
+    if (!(r.area > 0)) continue;
+    const double mean = r.curvature_change / r.area - initial_curvature;
+    h0_bound = std::min(h0_bound, r.curvature_change / r.area);
+    if (r.c > 0 && mean < min_mean) {
+      min_mean = mean;
+      worst = &r;
+    }
+  }
+  if (gamma == 0 || worst == nullptr) return min_mean;
+  if (!(gamma * min_mean > 0))
+    throw InputError(fmt::format(
+        "valve '{}': with 'valve/elasticity' = {} N/m and 'valve/initial curvature term' = {} 1/m the elastic "
+        "term gamma int (H - H_hat - H0) = {:.4g} N at c = {:.2f} does not pull the valve closed "
+        "(model-notes section 4: gamma E > 0 for every c in (0, 1]); with gamma > 0 choose H0 below {:.4g} 1/m "
+        "(the smallest mean of H - H_hat over c of this valve)",
+        valve_file, gamma, initial_curvature, gamma * min_mean * worst->area, worst->c, h0_bound));
+  return min_mean;
 }
 
 }  // namespace pulmo::fsi::valve

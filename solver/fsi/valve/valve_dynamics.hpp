@@ -7,6 +7,8 @@
 // contact). No mesh in here.
 #pragma once
 #include <functional>
+#include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -58,7 +60,7 @@ ValveState advance_valve_rk4(const ValveState& state, double t, double dt,
 //     with H = -div n of the current shape and H_hat of the closed shape at the same
 //     material point, H0 the initial curvature term [1/m]. gamma [N/m] multiplies it. Whether gamma E pulls towards closure depends on how the
 //     leaflets bend as they open (see README.md): the solver checks the sign.
-// The forcing of the ODE is (F - gamma E) / M [1/s^2].
+// The forcing of the ODE is (F - gamma E) / M [1/s^2], F = fluid_force(sums).
 // ---------------------------------------------------------------------------------------
 
 struct ValveIntegralParameters {
@@ -74,8 +76,24 @@ struct ValveIntegrals {
   double mass = 0;        // M [kg m]
   double mass_scale = 0;  // int |rho_Gamma| |g| delta [kg m]: what M is compared with
   double area = 0;        // int delta [m^2], the smeared area of the leaflets
+  // Added by fullfsi (issue 8): for the gauge-invariant fluid force (fluid_force below).
+  double side_weight = 0;    // int 2 sign(phi) delta [m^2]
+  double stress_moment = 0;  // int (sigma n).n delta [N]
   ValveIntegrals& operator+=(const ValveIntegrals& o);
 };
+
+// Added by fullfsi (issue 8). The fluid force of the ODE, gauge invariant:
+//   F = int 2 sign(phi) (sigma n).n delta - W <(sigma n).n>,
+//   W = int 2 sign(phi) delta,  <(sigma n).n> = int (sigma n).n delta / int delta.
+// The raw integral `fluid` is not: on a curved leaflet (or near the free edge) the band's
+// two halves do not have equal weight, W != 0, and a uniform pressure p0 -- which exerts no
+// force on the leaflets -- gives -p0 W. With the absolute pressures of the pulmonary
+// artery (p0 ~ 2000 Pa) and W ~ 0.1 |Gamma| on the synthetic valves this offset (~ -0.2 N on
+// patient-a) exceeded the jump's own force during the opening: the negative ode_fluid of
+// the first Full FSI runs. Subtracting the band mean removes it exactly and leaves a
+// uniform jump's force unchanged up to 4 I O / (I + O)^2 (I, O the halves' weights; 1 for
+// a flat disc). [N]
+double fluid_force(const ValveIntegrals& sums);
 
 // (sigma n).n = -p + mu n.(grad u + grad u^T) n = -p + 2 mu n.(grad u) n, with
 // grad_u(i, j) = d u_i / d x_j [1/s], p [Pa], mu [Pa s], n unit. [Pa]
@@ -91,7 +109,7 @@ void accumulate_valve_integrals(const BandSample& sample, double weight, double 
 // at all, g = 0, g tangent to the leaflets, or s = 0; |M| <= 1e-6 mass_scale counts as 0.
 void check_valve_mass(const ValveIntegrals& sums, const std::string& valve_file);
 
-// (F - gamma E) / M [1/s^2] after check_valve_mass. gamma [N/m].
+// (F - gamma E) / M [1/s^2] after check_valve_mass, F = fluid_force(sums). gamma [N/m].
 double valve_forcing(const ValveIntegrals& sums, double gamma, const std::string& valve_file);
 
 // The same integrals on the surface itself, for the current shape of `level_set` (no
@@ -101,5 +119,33 @@ double valve_forcing(const ValveIntegrals& sums, double gamma, const std::string
 // and that the opening flux is > 0 (g moves the leaflets downstream).
 double elastic_surface_integral(const ValveLevelSet& level_set, double initial_curvature);
 double opening_flux_surface_integral(const ValveLevelSet& level_set);
+
+}  // namespace pulmo::fsi::valve
+
+namespace pulmo::fsi::valve {
+
+// ---------------------------------------------------------------------------------------
+// Added by fullfsi (issue 8): the shape of the valve's ODE coefficients as functions of c,
+// on the surface itself (the eps -> 0 limit of the band integrals). Used by the start-up
+// sign check of pulmo-fsi and by the calibration proxy (solver/fsi/valve/calibrate/).
+// ---------------------------------------------------------------------------------------
+struct ValveShapeRow {
+  double c = 0;
+  double area = 0;              // |Gamma(c)| [m^2]
+  double curvature_change = 0;  // int_Gamma (H - H_hat) dA [m] (H0 = 0)
+  double opening_flux = 0;      // int_Gamma g.n dA [m^3]
+  double min_change = 0, max_change = 0;  // min/max of H - H_hat over interior vertices [1/m]
+};
+
+// Rows at c = 0, 1/n, ..., 1 (n >= 1). E(c; H0) = curvature_change - H0 area.
+std::vector<ValveShapeRow> tabulate_valve_shape(const ValveSurface& surface, int n);
+
+// The elastic sign rule (model-notes section 4): with gamma != 0, gamma E(c) must be > 0
+// for every c in (0, 1] (the elastic force pulls towards closure), checked on the rows of
+// tabulate_valve_shape. Throws InputError naming `valve_file`, the failing c and the
+// initial curvature term that would make E of one sign. Returns min over c of E(c)/area(c)
+// (the mean of H - H_hat - H0; > 0 when the check passes with gamma > 0) [1/m].
+double check_elastic_sign(const std::vector<ValveShapeRow>& shape, double gamma, double initial_curvature,
+                          const std::string& valve_file);
 
 }  // namespace pulmo::fsi::valve

@@ -1,57 +1,97 @@
 #!/usr/bin/env bash
-# pulmo-fsi benchmark (make bench; not a test): a straight pipe at about the thesis
-# resolution (61 thousand hexahedra, 260 thousand unknowns), thesis parameters (dt 1e-4,
-# GMRES 1e-5 + SIMPLE), a pulsatile pressure drop; 1 and 2 ranks. Prints a Markdown
-# section; writes WORK/bench.json. Usage: bench.sh BUILD_DIR WORK_DIR [CORE RING LAYERS STEPS]
+# pulmo-fsi benchmark (make bench; not a test; issue 7 benchmark item, issue 11): structured
+# pipes at demo (~15 k hexahedra), half-thesis (~30 k) and thesis (~61 k, 260 k unknowns)
+# resolution, thesis parameters (dt 1e-4, GMRES 1e-5 + SIMPLE), a pulsatile pressure drop,
+# on 1 and 2 ranks; a moving valve on the thesis mesh (level-set share); the before/after
+# table of the optimisations (each switched by a parameter); the element kernel's CPU time.
+# Prints a Markdown section; writes WORK/bench.json. 28 min at load 12 on the 2 shared cores
+# with 10 + 5 steps (session 2); the defaults (8 + 4 steps) aim at < 20 min.
+# Usage: bench.sh BUILD_DIR WORK_DIR [STEPS]
 set -euo pipefail
 build=$(cd "$1" && pwd)
 work=$2
 mkdir -p "$work"
-core=${3:-16} ring=${4:-8} layers=${5:-80} steps=${6:-10}
+work=$(cd "$work" && pwd)
+here=$(cd "$(dirname "$0")" && pwd)
+steps=${3:-8}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-"$build/bin/fsi-pipe-mesh" "$work/pipe.vtu" "$core" "$ring" "$layers" 0.012 0.08 > "$work/mesh.txt"
-cat > "$work/fsi.prm" <<PRM
+uptime | sed 's/.*load average/load average/' > "$work/load.txt"
+
+# STREAM triad: the machine bench's result when make bench has one, else measured here.
+if [ -f "$work/../machine/bench.json" ]; then
+  cp "$work/../machine/bench.json" "$work/stream.json"
+else
+  bash "$here/../machine/bench.sh" "$build" "$work/machine" > /dev/null
+  cp "$work/machine/bench.json" "$work/stream.json"
+fi
+"$build/bin/fsi-kernel-bench" > "$work/kernel.json"
+
+"$build/bin/fsi-pipe-mesh" "$work/demo.vtu" 8 4 80 0.012 0.08 > /dev/null
+"$build/bin/fsi-pipe-mesh" "$work/half-thesis.vtu" 12 6 70 0.012 0.08 > /dev/null
+"$build/bin/fsi-pipe-mesh" "$work/thesis.vtu" 16 8 80 0.012 0.08 > /dev/null
+valve=0  # the valve case needs the valve library (fsi-disc-valve exists only with it)
+if [ -x "$build/bin/fsi-disc-valve" ]; then
+  "$build/bin/fsi-disc-valve" "$work/valve.vtp" 0.0125 0.04 > "$work/valve.txt"
+  valve=1
+fi
+printf 't,c\n0,0\n0.01,1\n' > "$work/ramp.csv"
+
+prm() {  # prm NAME STEPS MOTION
+  cat > "$work/$1.prm" <<PRM
 subsection time
   set time step = 1e-4
-  set end time = $(awk "BEGIN{print $steps*1e-4}")
+  set end time = $(awk "BEGIN{print $2*1e-4}")
 end
 subsection valve
-  set motion = none
+  set motion = $3
+  set opening table = $work/ramp.csv
 end
 subsection boundary conditions
   set wall = wall
   set pressure = inlet: 1000*sin(pi*t/0.3); outlet: 0
 end
 subsection output
-  set every = $steps
+  set every = 100000
   set checkpoint every = 100000
   set progress = false
 end
 PRM
-json="{\"mesh\": \"$(cat "$work/mesh.txt")\""
-echo "## pulmo-fsi"
-echo
-echo "Pipe $(cat "$work/mesh.txt" | cut -d: -f2), $steps steps of dt = 1e-4 s, GMRES rtol 1e-5 + SIMPLE (fieldsplit schur selfp, jacobi / BoomerAMG)."
-echo
-echo "| ranks | s/step | assembly | level set | PC set-up | solve | output | GMRES its/step | peak RSS per rank (MB) |"
-echo "|---|---|---|---|---|---|---|---|---|"
-for np in 1 2; do
-  out="$work/run-np$np"
-  rm -rf "$out"
-  /usr/bin/time -f "%M" -o "$work/rss-np$np.txt" mpirun --oversubscribe -np "$np" "$build/bin/pulmo-fsi" \
-    --mesh "$work/pipe.vtu" --prm "$work/fsi.prm" -o "$out" -q > "$work/log-np$np.txt" 2>&1
-  rss=$(tail -1 "$work/rss-np$np.txt")
-  row=$(/usr/bin/python3 - "$out/summary.json" "$rss" "$np" <<'PY'
-import json, sys
-s = json.load(open(sys.argv[1])); m = s["mean_step_s"]
-print("| %s | %.3f | %.3f | %.4f | %.3f | %.3f | %.3f | %.1f | %.0f |" % (sys.argv[3], m["total"], m["assembly"], m["level_set"],
-      m["pc_setup"], m["solve"], m["output"], s["krylov_its_mean"], int(sys.argv[2]) / 1024.0))
-PY
-)
-  echo "$row"
-  json+=", \"np$np\": $(cat "$out/summary.json" | tr -d '\n')"
+}
+prm none "$steps" none
+prm short 4 none
+prm valve "$steps" table
+
+runs="["
+run() {  # run GROUP NAME MESH NP PRM LABEL [pulmo-fsi options...]
+  local group=$1 name=$2 mesh=$3 np=$4 p=$5 label=$6
+  shift 6
+  rm -rf "$work/$name"
+  /usr/bin/time -f "%M" -o "$work/rss-$name.txt" mpirun --oversubscribe -np "$np" "$build/bin/pulmo-fsi" \
+    --mesh "$work/$mesh.vtu" --prm "$work/$p.prm" -o "$work/$name" -q "$@" > "$work/log-$name.txt" 2>&1
+  [ "$runs" = "[" ] || runs+=","
+  runs+="{\"group\": \"$group\", \"name\": \"$name\", \"mesh\": \"$mesh\", \"np\": $np, \"label\": \"$label\"}"
+  echo "bench fsi: $name done" >&2
+}
+for mesh in demo half-thesis thesis; do
+  for np in 1 2; do run scaling "$mesh-np$np" "$mesh" "$np" none ""; done
 done
-json+="}"
-echo "$json" > "$work/bench.json"
-echo
-echo "Peak RSS is mpirun's child maximum (per process). Target (issue 7): <= 1 s/step with 2 ranks."
+if [ $valve -eq 1 ]; then
+  run valve thesis-valve-np2 thesis 2 valve "" --valve "$work/valve.vtp"
+  run valve thesis-valve-exact-np2 thesis 2 valve "" --valve "$work/valve.vtp" --set "valve/band shortcuts=false"
+fi
+# Before/after: every optimisation off, then switched on one by one (the last row is the default).
+off_pc="linear solver/preconditioner rebuild every=1"
+off_amg="linear solver/amg options="
+off_ins="linear solver/direct matrix insertion=false"
+run ablation before thesis 2 short "before: PC rebuilt every step, hypre default AMG, MatSetValuesBlockedLocal" \
+  --set "$off_pc" --set "$off_amg" --set "$off_ins"
+run ablation amg thesis 2 short "+ BoomerAMG HMIS / ext+i / P_max 4 / threshold 0.5" --set "$off_pc" --set "$off_ins"
+run ablation reuse thesis 2 short "+ preconditioner reuse (rebuild every 20 steps or on need)" --set "$off_ins"
+run ablation direct thesis 2 short "+ direct CSR insertion (= after, all defaults)"
+runs+="]"
+echo "$runs" > "$work/runs.json"
+# Matrix sizes of the Krylov solve (one step, thesis mesh, 2 ranks) for the byte model.
+prm one 1 none
+mpirun --oversubscribe -np 2 "$build/bin/pulmo-fsi" --mesh "$work/thesis.vtu" --prm "$work/one.prm" -o "$work/ksp-view" \
+  -q -ksp_view -fieldsplit_1_pc_hypre_boomeramg_print_statistics 1 > "$work/ksp-view.txt" 2>&1 || true
+/usr/bin/python3 "$here/report.py" "$work"

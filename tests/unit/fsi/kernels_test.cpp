@@ -127,3 +127,36 @@ TEST(FsiKernels, NeumannFaceTractionIsMinusPressureTimesOutwardNormal) {
   for (double v : fs.matrix) sum += std::abs(v);
   EXPECT_EQ(sum, 0.0);
 }
+
+// The optimised kernel (node-pair sums, one scatter per cell; issue 11) against the
+// first, term-by-term implementation: a distorted hexahedron, a swirling u^{n-1}, with
+// and without valve terms, both viscous forms, with and without SUPG-PSPG. Same terms,
+// another summation order: agreement to rounding (1e-12 of the largest entry).
+TEST(FsiKernels, OptimisedElementKernelMatchesReference) {
+  std::array<Vec3, 8> x = box(2e-3, 1.5e-3, 2.5e-3, Vec3(0.01, -0.02, 0.03));
+  for (int a = 0; a < 8; ++a) x[a] += 2e-4 * Vec3(std::sin(3.0 * a), std::cos(5.0 * a), std::sin(7.0 * a + 1));
+  std::array<Vec3, 8> u;
+  for (int a = 0; a < 8; ++a) u[a] = Vec3(0.3 * std::sin(a + 1.0), -0.2 * std::cos(2.0 * a), 0.8 + 0.1 * a);
+  ResistiveData valve;
+  valve.active = true;
+  for (int q = 0; q < 8; ++q) {
+    valve.sigma[q] = 4e6 * (1 + std::sin(q));
+    valve.sigma_u_gamma[q] = valve.sigma[q] * Vec3(0.01 * q, -0.02, 0.05);
+  }
+  for (int variant = 0; variant < 8; ++variant) {
+    FluidCoefficients k;
+    k.symmetric_viscous = variant & 1;
+    k.supg_pspg = variant & 2;
+    const ResistiveData* v = (variant & 4) ? &valve : nullptr;
+    ElementSystem fast, ref;
+    assemble_vms_element(x, u, k, v, fast);
+    assemble_vms_element_reference(x, u, k, v, ref);
+    double scale = 0, rscale = 0;
+    for (double e : ref.matrix) scale = std::max(scale, std::abs(e));
+    for (double e : ref.rhs) rscale = std::max(rscale, std::abs(e));
+    for (int i = 0; i < element_dofs * element_dofs; ++i)
+      ASSERT_NEAR(fast.matrix[i], ref.matrix[i], 1e-12 * scale) << "variant " << variant << " entry " << i;
+    for (int i = 0; i < element_dofs; ++i)
+      ASSERT_NEAR(fast.rhs[i], ref.rhs[i], 1e-12 * rscale) << "variant " << variant << " rhs " << i;
+  }
+}

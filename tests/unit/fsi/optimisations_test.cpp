@@ -1,0 +1,81 @@
+// pulmo-fsi's speed-ups (issue 11) leave the results unchanged to solver tolerance: a short
+// pulsatile run through a valve opening (a flat resistive disc swinging downstream, so the
+// band moves) with every optimisation off (preconditioner rebuilt every step, BoomerAMG at
+// hypre's defaults, MatSetValuesBlockedLocal for every cell, exact distance at every point
+// of the valve's box) and on (the defaults), at a tight linear tolerance (1e-12: GMRES's
+// relative tolerance bounds the preconditioned residual, so two preconditioners leave
+// solutions that differ by about cond x tolerance). max |on - off| over the velocity
+// components / max |u|, and the same for p, must stay below 1e-6 (the bound issue 7 sets for
+// runs on other rank counts, whose preconditioners differ too); the "on" run must really
+// have reused its preconditioner. The optimised element kernel is checked against the reference one in
+// kernels_test.cpp.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include "support/pipe_mesh.hpp"
+#include "support/run_case.hpp"
+
+using namespace pulmo::fsi;
+using namespace pulmo::fsi::testing;
+
+namespace {
+
+std::vector<std::string> settings(const std::string& table) {
+  return {"time/time step=1e-3",
+          "time/end time=0.012",
+          "valve/motion=table",
+          "valve/opening table=" + table,
+          "valve/resistance=1e3",
+          "valve/half thickness=2e-3",
+          "boundary conditions/wall=wall",
+          "boundary conditions/pressure=inlet: 50*sin(pi*t/0.02); outlet: 0",
+          "linear solver/relative tolerance=1e-12",
+          "output/every=1000",
+          "output/checkpoint every=5"};
+}
+
+std::vector<std::unique_ptr<riis::ImmersedSurface>> disc() {
+  std::vector<std::unique_ptr<riis::ImmersedSurface>> v;
+  v.push_back(std::make_unique<riis::FlatDisc>(Vec3(0, 0, 0.016), Vec3(0, 0, 1), 0.012, Vec3(0, 0, 0.006)));
+  return v;
+}
+
+}  // namespace
+
+TEST(FsiOptimisations, SameFieldsWithAndWithoutEverySpeedUp) {
+  PipeSpec spec;
+  spec.radius = 0.01;
+  spec.length = 0.04;
+  spec.core = 4;
+  spec.ring = 2;
+  spec.layers = 16;
+  const auto mesh = make_pipe(spec);
+  const std::string folder = scratch_folder("optimisations");
+  const std::string table = folder + "/opening.csv";
+  std::ofstream(table) << "t,c\n0,0\n0.004,0\n0.008,1\n1,1\n";
+
+  auto off = settings(table);
+  off.insert(off.end(), {"linear solver/preconditioner rebuild every=1", "linear solver/amg options=",
+                         "linear solver/direct matrix insertion=false", "valve/band shortcuts=false"});
+  const auto slow = run_case(mesh, off, folder + "/off", disc());
+  const auto fast = run_case(mesh, settings(table), folder + "/on", disc());
+
+  const long steps = slow.summary["steps"].get<long>();
+  ASSERT_EQ(steps, 12);
+  EXPECT_EQ(slow.summary["preconditioner_builds"].get<long>(), steps);
+  EXPECT_LT(fast.summary["preconditioner_builds"].get<long>(), steps);  // reuse happened
+  ASSERT_EQ(slow.solution.size(), fast.solution.size());
+  for (int field = 0; field < 2; ++field) {  // velocity (3 components), pressure
+    double scale = 0, diff = 0;
+    for (size_t i = 0; i < slow.solution.size(); ++i) {
+      if ((i % 4 == 3) != (field == 1)) continue;
+      scale = std::max(scale, std::abs(slow.solution[i]));
+      diff = std::max(diff, std::abs(fast.solution[i] - slow.solution[i]));
+    }
+    ASSERT_GT(scale, 0.0) << "field " << field;
+    EXPECT_LT(diff / scale, 1e-6) << (field ? "p" : "u") << ": max |on - off| = " << diff << ", max |off| = " << scale;
+  }
+}
