@@ -301,6 +301,8 @@ TEST(ValveIntegrals, GrowingSphereFluidMassAndElastic) {
               sums.area / (inner + outer));
   EXPECT_NEAR(sums.area / (inner + outer), 1.0, 0.01);
   EXPECT_NEAR(sums.fluid / f_expected, 1.0, 0.01);
+  // Gauge-invariant force (fullfsi): 4 I O / (I + O) (p_in - p_out), I, O the half shells.
+  EXPECT_NEAR(fluid_force(sums) / (4 * inner * outer / (inner + outer) * (p_in - p_out)), 1.0, 0.01);
   EXPECT_NEAR(sums.elastic / e_expected, 1.0, 0.01);
   EXPECT_NEAR(sums.mass / m_expected, 1.0, 0.01);
   // The same on the surface itself (start-up sign checks).

@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# Scenario Full FSI validation (issue 8, thesis 4.4): pulmo-fsi with valve/motion = full-fsi
+# and the calibrated valve parameters (data/cases/<case>/fsi.<res>.prm, else data/defaults/), pulmo-thesis
+# boundary pressures, systole and early diastole, on the demo-resolution inputs of the case
+# (hex.vtu, valve.vtp, circulation/bc.csv as `make patient` makes them), then
+# full_fsi_checks.py: closed until the jump builds up, one opening and one closing, opening
+# 40-110 ms, closing 25-60 ms, closing after the pressure-gradient inversion; halving dt
+# moves the event instants by < 5 ms; the thesis figure 4.11 comparison (eta = 1, the
+# calibrated eta, eta = 0) as a PNG.
+# Usage: full_fsi.sh BUILD_DIR CASE [RES]
+# Environment: PULMO_VALVE_INPUTS (folder holding <case>/<res>/, default SOURCE/runs),
+# FSI_RANKS (default 2), FULL_FSI_RUNS="calibrated half-dt eta1 eta0" (the runs to make;
+# a run folder with a summary.json is reused, so an interrupted validation resumes),
+# FULL_FSI_T1 (end time, default 0.52 s: past the closing). The case file keeps
+# valve/motion = instantaneous for `make patient`; this script sets full-fsi.
+# Exit 77 (skipped) when the inputs or pulmo-fsi are missing.
+set -euo pipefail
+build=$(cd "$1" && pwd) case=$2 res=${3:-demo}
+src=$(cd "$(dirname "$0")/../../.." && pwd)
+inputs="${PULMO_VALVE_INPUTS:-$src/runs}/$case/$res"
+# the stage graph's lookup (pipeline/stages.mk): the case's own file, else the defaults
+prm="$src/data/cases/$case/fsi.$res.prm"
+[ -e "$prm" ] || prm="$src/data/defaults/fsi.$res.prm"
+exe="$build/bin/pulmo-fsi"
+for f in "$inputs/hex.vtu" "$inputs/valve.vtp" "$inputs/circulation/bc.csv" "$prm" "$exe"; do
+  [ -e "$f" ] || { echo "full_fsi: $f is missing (make patient CASE=data/cases/$case RES=$res; skipped)"; exit 77; }
+done
+work="$build/tests/fsi-valve-validation/$case"
+mkdir -p "$work"
+pressure=$(python3 -c "import json,sys;c=json.load(open(sys.argv[1]))['caps'];print('; '.join(x['name']+(': p_in' if x['tag']==2 else ': p_out') for x in c))" "$inputs/surface.quality.json")
+dt=$(awk '$1=="set" && $2=="time" && $3=="step" {print $5}' "$prm")
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+run() {  # run NAME --set ... : one pulmo-fsi run, reused when it finished before
+  local name=$1; shift
+  local out="$work/$name"
+  if [ -f "$out/summary.json" ]; then echo "full_fsi: reusing $out"; return; fi
+  rm -rf "$out"
+  echo "full_fsi: $case $name ($(date +%H:%M:%S))"
+  mpirun --oversubscribe -np "${FSI_RANKS:-2}" "$exe" --mesh "$inputs/hex.vtu" --valve "$inputs/valve.vtp" \
+    --bc "$inputs/circulation/bc.csv" --prm "$prm" --set "boundary conditions/pressure=$pressure" \
+    --set output/progress=false --set output/every=1000000 --set valve/motion=full-fsi \
+    --set "time/end time=${FULL_FSI_T1:-0.52}" "$@" -o "$out" > "$work/$name.log" 2>&1 \
+    || { echo "full_fsi: $case $name failed:"; tail -5 "$work/$name.log"; }
+}
+# A run whose valve is still closing at its end time is continued from its checkpoint into
+# NAME-cont (FULL_FSI_T2, default 0.64 s); the checks join the two monitors.
+still_moving() {  # the last c of a run is strictly between 0 and 1, and it has not closed yet
+  python3 - "$1/monitor.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+c = [float(r["c"]) for r in rows]
+opened = any(x >= 1 for x in c)
+sys.exit(0 if opened and 0 < c[-1] < 1 else 1)
+PY
+}
+cont() {  # cont NAME --set ... : continue NAME to FULL_FSI_T2
+  local name=$1; shift
+  [ -f "$work/$name/summary.json" ] && still_moving "$work/$name" || return 0
+  FULL_FSI_T1=${FULL_FSI_T2:-0.64} run "$name-cont" "$@" --restart "$work/$name"
+}
+cal_eta=$(awk '$1=="set" && $2=="velocity" && $3=="fraction" {print $5}' "$prm")
+for r in ${FULL_FSI_RUNS:-calibrated half-dt eta1 eta0}; do
+  case $r in
+    calibrated) run calibrated; cont calibrated ;;
+    half-dt) set -- --set "time/time step=$(python3 -c "print($dt/2)")"; run half-dt "$@"; cont half-dt "$@" ;;
+    eta1) run eta1 --set "valve/velocity fraction=1"; cont eta1 --set "valve/velocity fraction=1" ;;
+    eta0)
+      if [ "$cal_eta" = 0 ] && [ -f "$work/calibrated/summary.json" ] && [ ! -L "$work/calibrated" ]; then
+        ln -sfn calibrated "$work/eta0"  # the same run
+        if [ -e "$work/calibrated-cont" ]; then ln -sfn calibrated-cont "$work/eta0-cont"; fi
+      else
+        run eta0 --set "valve/velocity fraction=0"; cont eta0 --set "valve/velocity fraction=0"
+      fi ;;
+  esac
+done
+# The calibrated run is the eta0 run when the calibrated eta is 0 (same parameters).
+if [ "$cal_eta" = 0 ] && [ -f "$work/eta0/summary.json" ] && { [ ! -e "$work/calibrated" ] || [ -L "$work/calibrated" ]; }; then
+  ln -sfn eta0 "$work/calibrated"
+  if [ -e "$work/eta0-cont" ]; then ln -sfn eta0-cont "$work/calibrated-cont"; fi
+fi
+args=(--bc "$inputs/circulation/bc.csv" --case "$case" --calibrated "$work/calibrated" --out "$work")
+[ -f "$work/half-dt/summary.json" ] && args+=(--half-dt "$work/half-dt")
+[ -f "$work/eta1/summary.json" ] && args+=(--eta1 "$work/eta1")
+[ -f "$work/eta0/summary.json" ] && args+=(--eta0 "$work/eta0")
+[ -n "${FULL_FSI_EXTRA:-}" ] && args+=(--extra "$FULL_FSI_EXTRA")
+python3 "$src/tests/validation/fsi-valve/full_fsi_checks.py" "${args[@]}"

@@ -1,0 +1,216 @@
+#!/usr/bin/env python3
+"""Checks of Scenario Full FSI (issue 8) on finished pulmo-fsi runs, and the thesis figure
+4.11 comparison plot. Standard library + gnuplot.
+
+  full_fsi_checks.py --bc bc.csv --case NAME --calibrated RUN [--half-dt RUN]
+                     [--eta1 RUN] [--eta0 RUN] --out DIR
+
+Checks (each reported, exit 1 if one of those asked for fails):
+  1. the valve stays closed (c = 0) until the transvalvular jump p_in - p_out of bc.csv has
+     turned positive; it opens once and closes once (complete events);
+  2. opening lasts 40-110 ms, closing 25-60 ms (thesis 4.4.1 bounds of the issue);
+  3. the closing starts after the pressure-gradient inversion (p_in - p_out < 0 again);
+  4. (--half-dt) halving dt moves each of the four event instants by less than 5 ms.
+The plot (DIR/eta-comparison-NAME.png): c(t) for eta = 1, the calibrated eta and eta = 0,
+with p_in - p_out on the second axis.
+"""
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+
+
+# The CSV reader and the pressure-inversion instants are the calibration tool's, so that the
+# validation judges the runs exactly as the calibration scored them.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..",
+                                "solver", "fsi", "valve", "calibrate"))
+from calibrate_valve import inversions, read_csv  # noqa: E402
+
+
+def events_of(ts, cs, tol=1e-6):
+    """pulmo-fsi's valve events (pipeline/README.md) from c(t): start at the last sample at
+    a bound before c moves, end at the first sample at the other bound."""
+    out, cur = [], None
+    for i in range(1, len(ts)):
+        a, b = cs[i - 1], cs[i]
+        if a <= tol and b > tol:
+            cur = {"kind": "opening", "start": ts[i - 1], "end": None}
+            out.append(cur)
+        elif a >= 1 - tol and b < 1 - tol:
+            cur = {"kind": "closing", "start": ts[i - 1], "end": None}
+            out.append(cur)
+        if cur is not None and cur["end"] is None:
+            if (cur["kind"] == "opening" and b >= 1 - tol) or (cur["kind"] == "closing" and b <= tol):
+                cur["end"] = ts[i]
+    for e in out:
+        e["complete"] = e["end"] is not None
+        e["duration"] = e["end"] - e["start"] if e["complete"] else None
+    return out
+
+
+def run_data(folder):
+    """summary, monitor and parameters of a run; a continuation FOLDER-cont (restart) is
+    appended and the events recomputed from the joined c(t)."""
+    summary = json.load(open(os.path.join(folder, "summary.json")))
+    mon = read_csv(os.path.join(folder, "monitor.csv"))
+    cont = folder.rstrip("/") + "-cont"
+    if os.path.exists(os.path.join(cont, "summary.json")):
+        more = read_csv(os.path.join(cont, "monitor.csv"))
+        last = mon["t"][-1]
+        keep = [i for i, t in enumerate(more["t"]) if t > last + 1e-12]
+        for k in mon:
+            if k in more:
+                mon[k] += [more[k][i] for i in keep]
+        t0 = mon["t"][0] - (mon["t"][1] - mon["t"][0])
+        summary = dict(summary, valve_events=events_of([t0] + mon["t"], [0.0] + mon["c"]), continued=cont)
+    prm = {}
+    for line in open(os.path.join(folder, "fsi.used.prm")):
+        w = line.strip().split(" = ")
+        if len(w) == 2 and w[0].startswith("set "):
+            prm[w[0][4:]] = w[1]
+    return summary, mon, prm
+
+
+def check_run(name, folder, rise, fall, results):
+    summary, mon, prm = run_data(folder)
+    ev = summary["valve_events"]
+    openings = [e for e in ev if e["kind"] == "opening"]
+    closings = [e for e in ev if e["kind"] == "closing"]
+    r = {"folder": folder, "events": ev, "eta": float(prm.get("velocity fraction", "nan")),
+         "dt": float(prm.get("time step", "nan")), "mean_step_s": summary.get("mean_step_s")}
+    first_open = next((t for t, c in zip(mon["t"], mon["c"]) if c > 0), None)
+    # Informative (not one of the issue's checks): when c, after being fully open, first
+    # drops below 0.95 -- the visible start of the closing, against the inversion.
+    opened = False
+    r["c_below_095_s"] = None
+    for t, c in zip(mon["t"], mon["c"]):
+        opened = opened or c >= 1
+        if opened and c < 0.95:
+            r["c_below_095_s"] = t
+            break
+    r["checks"] = {
+        "closed_until_jump_positive": first_open is not None and rise is not None and first_open > rise,
+        "opens_once_closes_once": len(openings) == 1 and len(closings) == 1 and all(e["complete"] for e in ev),
+    }
+    if len(openings) >= 1 and openings[0]["complete"]:
+        d = 1e3 * openings[0]["duration"]
+        r["opening_ms"] = d
+        r["checks"]["opening_40_110_ms"] = 40 <= d <= 110
+    else:
+        r["checks"]["opening_40_110_ms"] = False
+    if len(closings) >= 1 and closings[0]["complete"]:
+        d = 1e3 * closings[0]["duration"]
+        r["closing_ms"] = d
+        r["checks"]["closing_25_60_ms"] = 25 <= d <= 60
+        r["checks"]["closing_after_inversion"] = fall is not None and closings[0]["start"] >= fall
+    else:
+        r["checks"]["closing_25_60_ms"] = False
+        r["checks"]["closing_after_inversion"] = False
+    results[name] = r
+    return r
+
+
+def instants(r):
+    out = []
+    for kind in ("opening", "closing"):
+        e = next((x for x in r["events"] if x["kind"] == kind), None)
+        out += [None, None] if e is None else [e["start"], e["end"]]
+    return out
+
+
+def plot(case, runs, bc, out_png):
+    data_dir = os.path.dirname(out_png)
+    dat = os.path.join(data_dir, "dp-%s.dat" % case)
+    with open(dat, "w") as f:
+        for t, a, b in zip(bc["t"], bc["p_in"], bc["p_out"]):
+            if 0.1 <= t <= 0.6:
+                f.write("%g %g\n" % (t, (a - b) / 133.322))
+    plots = []
+    colours = {"eta1": "#1f77b4", "calibrated": "#8c564b", "eta0": "#d62728", "extra0": "#2ca02c", "extra1": "#9467bd"}
+    for key, (label, folder) in runs.items():
+        if os.path.exists(os.path.join(folder, "summary.json")):
+            mon = run_data(folder)[1]
+        else:  # an unfinished run (--extra): its monitor as far as it got
+            mon = read_csv(os.path.join(folder, "monitor.csv"))
+        p = os.path.join(data_dir, "c-%s-%s.dat" % (case, key))
+        with open(p, "w") as f:
+            f.write("%g 0\n" % (mon["t"][0] - (mon["t"][1] - mon["t"][0])))
+            for t, c in zip(mon["t"], mon["c"]):
+                f.write("%g %g\n" % (t, c))
+        plots.append("'%s' using 1:2 with lines lw 2 lc rgb '%s' title '%s'" % (p, colours.get(key, "black"), label))
+    plots.append("'%s' using 1:2 axes x1y2 with lines dt 2 lc rgb 'gray40' title 'p_{in} - p_{out} [mmHg]'" % dat)
+    script = """set terminal pngcairo size 900,520 font ',11'
+set output '%s'
+set title 'Scenario Full FSI, %s: opening coefficient c(t) (cf. thesis figure 4.11)'
+set xlabel 't [s]'
+set ylabel 'c'
+set y2label 'p_{in} - p_{out} [mmHg]'
+set yrange [-0.05:1.1]
+set y2tics
+set ytics nomirror
+set key bottom center
+set grid
+plot %s
+""" % (out_png, case, ", ".join(plots))
+    subprocess.run(["gnuplot"], input=script.encode(), check=True)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--bc", required=True)
+    ap.add_argument("--case", required=True)
+    ap.add_argument("--calibrated", required=True)
+    ap.add_argument("--half-dt")
+    ap.add_argument("--eta1")
+    ap.add_argument("--eta0")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--extra", action="append", default=[],
+                    help="LABEL=RUN: another c(t) for the plot only (e.g. an unfinished run)")
+    args = ap.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    bc = read_csv(args.bc)
+    rise, fall = inversions(bc)
+    results = {"case": args.case, "dp_turns_positive_s": rise, "dp_inverts_s": fall}
+    runs = {}
+    cal = check_run("calibrated", args.calibrated, rise, fall, results)
+    ok = all(cal["checks"].values())
+    if args.half_dt:
+        half = check_run("half_dt", args.half_dt, rise, fall, results)
+        a, b = instants(cal), instants(half)
+        shifts = [None if x is None or y is None else 1e3 * abs(x - y) for x, y in zip(a, b)]
+        results["half_dt_shift_ms"] = dict(zip(["opening_start", "opening_end", "closing_start", "closing_end"], shifts))
+        results["half_dt_ok"] = all(s is not None and s < 5 for s in shifts)
+        ok = ok and results["half_dt_ok"]
+    if args.eta1:
+        runs["eta1"] = ("eta = 1", args.eta1)
+        check_run("eta1", args.eta1, rise, fall, results)
+    runs["calibrated"] = ("eta = %g (calibrated)" % cal["eta"], args.calibrated)
+    if args.eta0 and os.path.realpath(args.eta0) != os.path.realpath(args.calibrated):
+        runs["eta0"] = ("eta = 0 (quasi-static)", args.eta0)
+        check_run("eta0", args.eta0, rise, fall, results)
+    elif args.eta0:  # the calibrated eta is 0: one curve
+        runs["calibrated"] = ("eta = 0 (quasi-static, calibrated)", args.calibrated)
+    for i, item in enumerate(args.extra):
+        label, folder = item.split("=", 1)
+        runs["extra%d" % i] = (label, folder)
+    png = os.path.join(os.path.abspath(args.out), "eta-comparison-%s.png" % args.case)
+    plot(args.case, runs, bc, png)
+    results["plot"] = png
+    json.dump(results, open(os.path.join(args.out, "checks-%s.json" % args.case), "w"), indent=1)
+    for k in ("calibrated", "half_dt", "eta1", "eta0"):
+        if k in results:
+            r = results[k]
+            print("full-fsi %s %-10s eta %.3g dt %.4g: opening %s ms, closing %s ms, c < 0.95 at %s s, events %s; "
+                  "checks %s" % (args.case, k, r["eta"], r["dt"], r.get("opening_ms"), r.get("closing_ms"),
+                                 r["c_below_095_s"],
+                                 [(e["kind"], e["start"], e["end"]) for e in r["events"]], r["checks"]))
+    if "half_dt_shift_ms" in results:
+        print("full-fsi %s: halving dt moves the events by %s ms" % (args.case, results["half_dt_shift_ms"]))
+    print("full-fsi %s: plot %s" % (args.case, png))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
