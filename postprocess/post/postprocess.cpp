@@ -36,6 +36,7 @@
 #include "postprocess/post/render.hpp"
 #include "postprocess/post/report.hpp"
 #include "postprocess/post/run_folder.hpp"
+#include "postprocess/post/valve_band.hpp"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -69,6 +70,17 @@ void declare_post_parameters(Parameters& p) {
       .real_list("bifurcation/centre", "", "m",
                  "centre of the bifurcation sphere; empty: Fermat-Steiner point of the inlet and the two largest outlets")
       .real("bifurcation/radius", 0, "m", "bifurcation sphere radius; 0: half the centre's distance to the boundary", 0)
+      .boolean("valve_band/enabled", true,
+               "measure where the pressure drops across the valve: the share of the drop along lines through the valve "
+               "disc that lies within |phi| <= eps + h of the leaflets (POST/valve_band.csv)")
+      .real("valve_band/half_thickness", 0, "m",
+            "eps of the resistive layer; 0: 'set half thickness' of RUN/fsi.used.prm, else 2.5e-3", 0)
+      .real("valve_band/cell_size", 0, "m",
+            "h added to eps; 0: mean diameter of the mesh cells the lines cross within eps of the first processed valve", 0)
+      .real("valve_band/half_length", 0, "m",
+            "line extent upstream and downstream of the valve centre; 0: the control-volume offset", 0)
+      .real_list("valve_band/radii", "0.2, 0.45, 0.7", "", "line positions in the valve disc, fractions of the valve radius")
+      .integer("valve_band/azimuths", 8, "lines per radius (equally spaced about the axis)", 1, 360)
       .boolean("images/enabled", true, "render PNG images (VTK off-screen, under xvfb-run without a DISPLAY)")
       .real_list("images/times", "", "s", "times of the images (nearest processed step); empty: first, middle and last step")
       .integer("images/width", 900, "image width in pixels", 100, 8000)
@@ -162,6 +174,40 @@ double viscosity_of(const Parameters& p, const RunFolder& run, json& facts) {
   facts["viscosity_Pa_s"] = mu;
   facts["viscosity_from"] = from;
   return mu;
+}
+
+// eps of the run's resistive layer: the parameter, else RUN/fsi.used.prm, else the thesis value.
+double half_thickness_of(const Parameters& p, const RunFolder& run) {
+  if (p.get_real("valve_band/half_thickness") > 0) return p.get_real("valve_band/half_thickness");
+  const std::string used = run.file("fsi.used.prm");
+  double eps = 2.5e-3;
+  std::string from = "the default (thesis 4.1)";
+  if (fs::exists(used)) {
+    std::istringstream in(read_text_file(used));
+    std::string line;
+    const std::regex key(R"(^\s*set\s+half thickness\s*=\s*([-+0-9.eE]+))");
+    std::smatch m;
+    while (std::getline(in, line))
+      if (std::regex_search(line, m, key)) {
+        eps = std::stod(m[1]);
+        from = used;
+        break;
+      }
+  }
+  require_input(eps > 0 && std::isfinite(eps), fmt::format("valve half thickness {} m from {} is not positive", eps, from));
+  log::info("valve band: eps = {} m (from {})", eps, from);
+  return eps;
+}
+
+// Every valve surface of an output step in one polydata (nullptr when the step has none).
+vtkSmartPointer<vtkPolyData> step_valves(const RunFolder& run, size_t step) {
+  const auto files = run.valve_files(step);
+  if (files.empty()) return nullptr;
+  auto append = vtkSmartPointer<vtkAppendPolyData>::New();
+  for (const auto& f : files) append->AddInputData(read_surface(f));
+  append->Update();
+  vtkSmartPointer<vtkPolyData> out = append->GetOutput();
+  return out;
 }
 
 struct Landmarks {
@@ -447,6 +493,38 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
   const SphereMean cv_down(grid, locator, L.downstream, max_out, "downstream control volume");
   const SphereMean cv_bif(grid, locator, L.bifurcation, max_out, "bifurcation sphere");
   const SliceMax slice(run.points(), run.hexes(), L.slice_origin, L.valve.normal, L.slice_radius, "velocity slice");
+  // The valve band probe is an add-on: a geometry it cannot place its lines in (no valve
+  // files, lines outside the domain) is reported and skipped, not fatal.
+  std::unique_ptr<ValveBandProbe> band_probe;
+  if (p.get_bool("valve_band/enabled")) {
+    vtkSmartPointer<vtkPolyData> first_valve;
+    for (size_t s : steps)
+      if ((first_valve = step_valves(run, s))) break;
+    if (!first_valve) {
+      log::warning("valve band: the run has no valve-NNNNNN.vtp for the processed steps; skipped");
+    } else {
+      ValveBandSettings vb;
+      vb.half_thickness = half_thickness_of(p, run);
+      vb.cell_size = p.get_real("valve_band/cell_size");
+      const double cv_offset = p.get_real("control_volumes/offset");
+      vb.half_length = p.get_real("valve_band/half_length") > 0 ? p.get_real("valve_band/half_length")
+                       : cv_offset > 0                          ? cv_offset
+                                                                : L.valve.radius;
+      vb.radii = p.get_real_list("valve_band/radii");
+      vb.azimuths = static_cast<int>(p.get_int("valve_band/azimuths"));
+      require_input(!vb.radii.empty(), "valve_band/radii is empty: give fractions of the valve radius, e.g. '0.2, 0.45, 0.7'");
+      for (double r : vb.radii)
+        require_input(r >= 0 && r < 1, fmt::format("valve_band/radii: {} is not a fraction of the valve radius in [0, 1)", r));
+      try {  // bad parameters stop above; a geometry the lines do not fit is only reported
+        band_probe = std::make_unique<ValveBandProbe>(grid, locator, L.valve, vb, first_valve, "valve band");
+        log::info("valve band: {} lines of half length {:.4g} m, eps = {:.4g} m, h = {:.4g} m, band |phi| <= {:.4g} m",
+                  band_probe->line_count(), vb.half_length, vb.half_thickness, band_probe->cell_size(),
+                  band_probe->band());
+      } catch (const InputError& e) {
+        log::warning("valve band skipped: {}", e.what());
+      }
+    }
+  }
   log::info("valve centre {} m, axis {}, radius {:.4g} m (from {})", fmt_point(L.valve.centre), fmt_point(L.valve.normal),
             L.valve.radius, L.valve_source);
   log::info("control volumes: upstream {} m, downstream {} m, radius {:.4g} m", fmt_point(L.upstream.centre),
@@ -487,6 +565,7 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
   Table cvs({"t", "p_upstream", "p_downstream", "p_jump", "p_inlet", "p_outlet", "dp_overall"});
   Table bench({"t", "max_velocity_slice", "p_bifurcation"});
   Table wss_stats({"t", "wss_mean", "wss_max", "q_max"});
+  Table band_table({"t", "dp_lines", "dp_band", "band_fraction", "band_fraction_min", "band_fraction_max", "lines"});
   WallShearIndices indices(wall.nodes.size());
   std::vector<std::pair<double, std::string>> wall_files, iso_files;
   std::vector<ImageEntry> image_list;
@@ -575,6 +654,16 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
     const double up = cv_up.mean(f.pressure), down = cv_down.mean(f.pressure);
     cvs.add_row({step.t, up, down, up - down, p_in, p_out, p_in - p_out});
     bench.add_row({step.t, slice.max_speed(f.velocity), cv_bif.mean(f.pressure)});
+    if (band_probe) {
+      const auto valves = step_valves(run, s);
+      const ValveBandResult b = valves ? band_probe->evaluate(f.pressure, valves) : ValveBandResult{};
+      const double nan = std::nan("");
+      if (valves)
+        band_table.add_row({step.t, b.dp_total, b.dp_band, b.fraction, b.fraction_min, b.fraction_max,
+                            static_cast<double>(b.lines)});
+      else
+        band_table.add_row({step.t, nan, nan, nan, nan, nan, 0});
+    }
 
     if (std::find(image_steps.begin(), image_steps.end(), s) != image_steps.end()) {
       const std::string snap = fmt::format("snapshots/fields-{:06d}.vtu", step.index);
@@ -623,6 +712,7 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
   write_csv(cvs, (tmp / "control_volumes.csv").string());
   write_csv(bench, (tmp / "benchmarks.csv").string());
   write_csv(wss_stats, (tmp / "wss.csv").string());
+  if (band_probe) write_csv(band_table, (tmp / "valve_band.csv").string());
   const StepTables tables{boundaries, cvs, bench, wss_stats};
 
   // Solver outputs shown as the solver computed them.
@@ -663,6 +753,14 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
                      {"cut_points", slice.cut_points()}};
   result["bifurcation"] = {{"centre", L.bifurcation.centre}, {"radius", L.bifurcation.radius},
                            {"source", L.bifurcation_source}, {"outside_fraction", cv_bif.outside_fraction()}};
+  if (band_probe)
+    result["valve_band"] = {{"half_thickness", band_probe->band() - band_probe->cell_size()},
+                            {"cell_size", band_probe->cell_size()},
+                            {"band", band_probe->band()},
+                            {"lines", band_probe->line_count()},
+                            {"half_length", band_probe->half_length()},
+                            {"radii", p.get_real_list("valve_band/radii")},
+                            {"azimuths", p.get_int("valve_band/azimuths")}};
   result["q_level"] = q_level;
   result["wss_gradient"] = p.get_text("wss/gradient");
   const auto& mv = bench.column("max_velocity_slice");

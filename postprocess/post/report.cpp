@@ -94,6 +94,11 @@ std::string report_html(const ReportInput& in) {
   h += row("viscosity [Pa s]", value(r, "viscosity_Pa_s"));
   h += row("WSS gradient recovery", text_of(r, "wss_gradient"));
   h += row("Q isosurface level [1/s^2]", value(r, "q_level"));
+  if (r.contains("valve_band"))
+    h += row("valve band lines (valve_band.csv)",
+             fmt::format("{} lines parallel to the axis, +-{:.4g} m; band |phi| <= eps + h = {:.4g} + {:.4g} m",
+                         r["valve_band"]["lines"].get<int>(), r["valve_band"]["half_length"].get<double>(),
+                         r["valve_band"]["half_thickness"].get<double>(), r["valve_band"]["cell_size"].get<double>()));
   h += "</table>\n";
 
   h += "<h2>Results</h2>\n<table>\n";

@@ -14,3 +14,4 @@ pulmo_add_script_test(NAME unit.post.paraview_readback LABELS unit TIMEOUT 300
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/paraview_readback.sh ${CMAKE_BINARY_DIR}/bin)
 pulmo_add_script_test(NAME unit.post.bad_inputs LABELS unit TIMEOUT 300
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.sh ${CMAKE_BINARY_DIR}/bin)
+pulmo_add_test(NAME unit.post.valve_band SOURCES test_valve_band.cpp LIBS pulmo_post post_synthetic LABELS unit TIMEOUT 300)

@@ -28,6 +28,7 @@
 #include "postprocess/post/postprocess.hpp"
 #include "postprocess/post/probes.hpp"
 #include "postprocess/post/run_folder.hpp"
+#include "mpi_environment.hpp"
 #include "synthetic_run.hpp"
 
 namespace fs = std::filesystem;
@@ -35,14 +36,6 @@ using namespace pulmo::post;
 using namespace pulmo::post::testing;
 
 namespace {
-struct MpiEnvironment : ::testing::Environment {
-  void SetUp() override {
-    int ok = 0;
-    MPI_Initialized(&ok);
-    if (!ok) MPI_Init(nullptr, nullptr);
-  }
-  void TearDown() override { MPI_Finalize(); }
-};
 const auto* const mpi_env = ::testing::AddGlobalTestEnvironment(new MpiEnvironment);
 
 std::string scratch(const std::string& name) {

@@ -3,9 +3,21 @@
 add_test(NAME validation.fsi.poiseuille_rate COMMAND unit.fsi.poiseuille --gtest_filter=*SecondOrder*)
 set_tests_properties(validation.fsi.poiseuille_rate PROPERTIES LABELS validation TIMEOUT 1800
   ENVIRONMENT "${PULMO_TEST_ENV};PULMO_FSI_LONG=1")
-# Scenario Trial on the synthetic patient (thesis 4.3); skipped (77) while its inputs
-# (hex mesh, placed valve, bc.csv from the other stages) do not exist.
-pulmo_add_script_test(NAME validation.fsi.scenario_trial
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scenario_trial.sh ${CMAKE_BINARY_DIR} patient-a
-  LABELS validation TIMEOUT 7200)
-set_tests_properties(validation.fsi.scenario_trial PROPERTIES SKIP_RETURN_CODE 77)
+# The same study on pipes meshed by Pulmo's own stages: the third level (surface edge
+# 1.25 mm, 163 thousand hexahedra, 4.3 GB, 14 min CPU) is too slow for make test.
+if(TARGET unit.fsi.poiseuille_stages)
+  add_test(NAME validation.fsi.poiseuille_stages_rate COMMAND unit.fsi.poiseuille_stages --gtest_filter=*SecondOrder*)
+  set_tests_properties(validation.fsi.poiseuille_stages_rate PROPERTIES LABELS validation TIMEOUT 7200
+    ENVIRONMENT "${PULMO_TEST_ENV};PULMO_FSI_LONG=1")
+endif()
+# Scenario Trial (thesis 4.3) on the synthetic patients at demo resolution: runs the
+# pipeline's stages (make -f pipeline/stages.mk trial) into build/tests/fsi-validation/<case>
+# and checks slice velocity, mass balance, bifurcation pressure and the closed valve's
+# pressure-drop band (scenario_trial.sh). Skipped (77) in a build without every stage
+# unless PULMO_STAGES_BIN names a bin folder that has the missing ones.
+foreach(case patient-a patient-b)
+  pulmo_add_script_test(NAME validation.fsi.scenario_trial.${case}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scenario_trial.sh ${CMAKE_BINARY_DIR} ${case} demo
+    LABELS validation TIMEOUT 7200)
+  set_tests_properties(validation.fsi.scenario_trial.${case} PROPERTIES SKIP_RETURN_CODE 77)
+endforeach()

@@ -1,36 +1,48 @@
 #!/usr/bin/env bash
-# Scenario Trial validation (issue 7): pulmo-fsi on a synthetic patient at demo
-# resolution with the pulmo-thesis boundary pressures, prescribed instantaneous valve.
-# Inputs (made by the pipeline's other stages): CASE_DIR/hex.vtu, CASE_DIR/valve.vtp,
-# CASE_DIR/bc.csv; override with FSI_MESH, FSI_VALVE, FSI_BC. Exit 77 (skip) if absent.
-# Checks from monitor.csv:
-#   - peak |u| in systole between 0.4 and 2 m/s (u_max over the domain; the issue asks for
-#     a slice upstream of the valve: that needs pulmo-post, see the report);
-#   - inflow equals the sum of outflows within 1 % of the peak inflow at every step.
+# Scenario Trial validation (issue 7, thesis 4.3): the whole pipeline on a synthetic patient
+# at demo resolution (pulmo-circulation preset pulmo-thesis -> boundary pressures,
+# pulmo-surface ... pulmo-valve-open -> mesh and valve, pulmo-fsi with the prescribed
+# instantaneous valve of data/defaults/fsi-trial.<RES>.prm, pulmo-post), i.e.
+# `make -f pipeline/stages.mk trial`, into BUILD/tests/fsi-validation/<case>/, then the
+# issue's checks from the post folder (every place derived from the case's own geometry:
+# the valve frame from the run's valve surface, the bifurcation from the mesh):
+#   1. peak of the maximum |u| on the slice just upstream of the valve (pulmo-post
+#      benchmarks.csv, slice normal to the valve axis, half a valve radius upstream of its
+#      centre) over the systolic output steps (valve open, c = 1): between 0.4 and 2 m/s;
+#   2. inflow = sum of outflows within 1 % of the peak inflow at every output step
+#      (pulmo-post boundaries.csv; monitor.csv's every-step figure is reported too);
+#   3. mean pressure in the bifurcation sphere within 2 mmHg of the imposed outlet
+#      pressure (bc.csv column mapped to the outlets in fsi.used.prm) at every systolic
+#      output step;
+#   4. valve closed (c = 0) with a pressure difference across it (|drop| >= 1 mmHg along
+#      the lines through the valve): at least 90 % of the drop within |phi| <= eps + h of
+#      the leaflets (pulmo-post valve_band.csv) at every such output step.
+# Usage: scenario_trial.sh BUILD_DIR CASE [RES]   (CASE: a folder name under data/cases)
+# Environment: FSI_RANKS (default 2), PULMO_STAGES_BIN (a bin folder to take the stages
+# this build lacks from), PULMO_TRIAL_KEEP=1 (keep the previous outputs: make reruns only
+# what changed). Exit 77 (skipped) when a stage executable is missing.
 set -euo pipefail
-build=$1 case=$2
+build=$(cd "$1" && pwd) case=$2 res=${3:-demo}
 src=$(cd "$(dirname "$0")/../../.." && pwd)
-dir="$src/data/cases/$case"
-mesh=${FSI_MESH:-$dir/hex.vtu} valve=${FSI_VALVE:-$dir/valve.vtp} bc=${FSI_BC:-$dir/bc.csv}
-for f in "$mesh" "$valve" "$bc"; do
-  [ -f "$f" ] || { echo "scenario_trial: missing input $f (skipped)"; exit 77; }
+case_dir="$src/data/cases/$case"
+[ -f "$case_dir/landmarks.json" ] || { echo "scenario_trial: no case folder $case_dir (skipped)"; exit 77; }
+work="$build/tests/fsi-validation/$case"
+[ "${PULMO_TRIAL_KEEP:-0}" = 1 ] || rm -rf "$work"
+mkdir -p "$work/stages/bin"
+
+# The stages, from this build or PULMO_STAGES_BIN (a build made with other PULMO_AREAS).
+for stage in circulation surface tetmesh tet2hex valve-place valve-open fsi post; do
+  exe=""
+  for dir in "$build/bin" ${PULMO_STAGES_BIN:+"$PULMO_STAGES_BIN"}; do
+    [ -x "$dir/pulmo-$stage" ] && { exe="$dir/pulmo-$stage"; break; }
+  done
+  [ -n "$exe" ] || { echo "scenario_trial: pulmo-$stage is not built (set PULMO_STAGES_BIN; skipped)"; exit 77; }
+  ln -sfn "$exe" "$work/stages/bin/pulmo-$stage"
 done
-out="$build/tests/fsi-validation/$case"
-rm -rf "$out"; mkdir -p "$(dirname "$out")"
-np=${FSI_RANKS:-2}
-mpirun --oversubscribe -np "$np" "$build/bin/pulmo-fsi" --mesh "$mesh" --valve "$valve" --bc "$bc" \
-  --prm "$src/solver/fsi/presets/scenario-trial.prm" -o "$out"
-/usr/bin/python3 - "$out/monitor.csv" <<'PY'
-import csv, sys
-rows = list(csv.DictReader(open(sys.argv[1])))
-q_in = [r for r in rows[0] if r.startswith("Q_inlet")][0]
-outs = [k for k in rows[0] if k.startswith("Q_outlet")]
-peak_in = max(-float(r[q_in]) for r in rows)
-worst = max(abs(float(r[q_in]) + sum(float(r[k]) for k in outs)) for r in rows)
-systole = [float(r["u_max"]) for r in rows if 0.2 <= float(r["t"]) <= 0.35]
-umax = max(systole)
-print(f"peak inflow {peak_in:.4g} m^3/s, worst mass imbalance {worst:.3g} ({100*worst/peak_in:.2f} % of peak)")
-print(f"peak |u| in systole {umax:.3f} m/s")
-ok = worst <= 0.01 * peak_in and 0.4 <= umax <= 2.0
-sys.exit(0 if ok else 1)
-PY
+
+start=$(date +%s)
+make --no-print-directory -f "$src/pipeline/stages.mk" trial CASE="$case_dir" RES="$res" \
+  RUNS="$work/runs" BUILD="$work/stages" NP="${FSI_RANKS:-2}" 2>&1 | tee "$work/make.log"
+echo "scenario_trial: pipeline wall time $(( $(date +%s) - start )) s"
+
+/usr/bin/python3 "$src/tests/validation/fsi/scenario_trial_checks.py" "$work/runs/$case/$res" "$work/checks.json"
