@@ -12,6 +12,7 @@
 #   make trial|cycle CASE=DIR [RES=...]   Scenario Trial (thesis 4.3) / a full beat (TAWSS, OSI)
 #   make sweep [SWEEP3D=1]   0D Table 4.1 study (3D on-off runs with SWEEP3D=1: hours)
 #   make calibrate           0D pulmo-thesis calibration against its targets
+#   make calibrate-valve CASE=DIR   Full FSI valve parameters (thesis 4.4), resumable 3D runs
 BUILD ?= build
 JOBS ?= 2
 CTEST_JOBS ?= 2
@@ -21,14 +22,14 @@ export OMPI_MCA_rmaps_base_oversubscribe = 1
 
 .PHONY: deps build test validate bench demo golden-update clean configure
 STAGE_TARGETS := patient circulation surface tetmesh tet2hex valve-place valve-open fsi post \
-                 trial cycle sweep calibrate
+                 trial cycle sweep calibrate calibrate-valve
 .PHONY: $(STAGE_TARGETS)
 CASE ?= data/cases/patient-a
 RES ?= demo
 NP ?= 2
 # VALVE=full-fsi: the valve ODE in the fsi stage; SWEEP3D=1: make sweep adds the 3D runs;
 # RUNS=DIR: where runs/<case>/<RES>/ goes.
-STAGE_VARS := $(foreach v,VALVE SWEEP3D RUNS,$(if $($(v)),$(v)=$($(v))))
+STAGE_VARS := $(foreach v,VALVE SWEEP3D RUNS CALIBRATE_FLAGS,$(if $($(v)),$(v)='$($(v))'))
 
 deps:
 	@bash pipeline/install-deps.sh

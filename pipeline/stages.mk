@@ -48,7 +48,7 @@ prm_flag = $(if $(call prm_of,$(1)),--prm $(call prm_of,$(1)))
 say = @echo "== [$(CASE_NAME)/$(RES) $$(date +%H:%M:%S)] $(1)"
 
 .PHONY: patient circulation surface tetmesh tet2hex valve-place valve-open fsi post \
-        trial cycle sweep calibrate
+        trial cycle sweep calibrate calibrate-valve
 patient: $(RUN)/post/report.html
 	@echo "== [$(CASE_NAME)/$(RES)] done: report in $(RUN)/post/report.html"
 circulation: $(RUN)/circulation/bc.csv
@@ -177,3 +177,14 @@ calibrate: $(abspath $(RUNS))/calibrate/calibration.json
 $(abspath $(RUNS))/calibrate/calibration.json: $(TOP)/data/circulation/pulmo-thesis.targets.json
 	$(call say,calibrate: 0D parameters against the pulmo-thesis targets)
 	$(BIN)/pulmo-circulation --preset regazzoni2020 --calibrate $< -o $(dir $@)
+
+# Full FSI valve calibration (issue 8, thesis 4.4; solver/fsi/valve/calibrate/README.md): a
+# proxy search, then resumable 3D runs in RUN/calibrate-valve (each evaluation a folder,
+# reused when its summary.json exists). The second patient keeps beta, s, eta of the first:
+#   make calibrate-valve CASE=data/cases/patient-a CALIBRATE_FLAGS="--from runs/patient-b/demo/calibrate-valve/calibration.json"
+CALIBRATE_FLAGS ?=
+calibrate-valve: $(RUN)/hex.vtu $(RUN)/valve.vtp $(RUN)/circulation/bc.csv
+	$(call say,calibrate-valve: beta, gamma, s, eta of the Full FSI valve (thesis 4.4))
+	python3 $(TOP)/solver/fsi/valve/calibrate/calibrate_valve.py --run $(RUN) --bin $(BIN) \
+	  --prm $(call prm_of,fsi) --pressure "$(pressure_map)" --np $(NP) \
+	  --out $(RUN)/calibrate-valve $(CALIBRATE_FLAGS)

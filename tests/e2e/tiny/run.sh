@@ -40,4 +40,36 @@ fi
 
 # 4. tags, cell counts, finite WSS, the report
 /usr/bin/python3 "$here/check_outputs.py" "$run" "$here/bounds.json"
+
+# 5. the stage graph (issue 10): a changed valve-stage parameter reruns valve placement and
+#    what follows only; a broken input stops the run at the stage that reads it, with that
+#    stage's message, and the earlier stages' outputs stay.
+graph() { make --no-print-directory -f "$src/pipeline/stages.mk" BUILD="$(dirname "$bin")" \
+  CASE="$work/tiny" RES=demo NP=2 RUNS="$work/runs" "$@" patient; }
+sed 's/^\( *set smoothing_iterations *=\).*/\1 21/' "$src/data/defaults/valve-place.prm" > "$work/tiny/valve-place.prm"
+cmp -s "$work/tiny/valve-place.prm" "$src/data/defaults/valve-place.prm" && { say "FAIL: no parameter changed"; exit 1; }
+rerun=$(graph -n | grep -o 'bin/pulmo-[a-z-]*' | sed 's#bin/##' | sort -u | tr '\n' ' ')
+[ "$rerun" = "pulmo-fsi pulmo-post pulmo-valve-open pulmo-valve-place " ] ||
+  { say "FAIL: a valve-place parameter change reruns '$rerun', expected valve-place, valve-open, fsi, post"; exit 1; }
+say "ok   a valve-place parameter change reruns only: $rerun"
+rm "$work/tiny/valve-place.prm"
+expect_stop() {  # expect_stop STAGE FILE: the run fails in STAGE naming FILE; earlier outputs kept
+  local log="$work/broken-$1.log"
+  if graph > "$log" 2>&1; then say "FAIL: the run went through with a broken $2"; exit 1; fi
+  grep -q "^pulmo-$1: error: .*$(basename "$2")" "$log" ||
+    { say "FAIL: no one-line pulmo-$1 message naming $(basename "$2"):"; tail -5 "$log"; exit 1; }
+  say "ok   broken $(basename "$2") stops at pulmo-$1: $(grep "^pulmo-$1: error: " "$log" | head -1)"
+}
+cp "$work/tiny/landmarks.json" "$work/landmarks.good"
+echo '{"unit": "mm", "ring_plane": {"point": [1, 2' > "$work/tiny/landmarks.json"
+touch "$work/tiny/landmarks.json"
+expect_stop valve-place "$work/tiny/landmarks.json"
+for f in surface.vtp tet.vtu hex.vtu circulation/bc.csv; do
+  [ -s "$run/$f" ] || { say "FAIL: $f of an earlier stage is gone"; exit 1; }
+done
+cp "$work/landmarks.good" "$work/tiny/landmarks.json"
+head -c 300 "$work/tiny/artery-open.stl" > "$work/tiny/artery-open.stl.part"
+mv "$work/tiny/artery-open.stl.part" "$work/tiny/artery-open.stl"
+expect_stop surface "$work/tiny/artery-open.stl"
+[ -s "$run/circulation/bc.csv" ] || { say "FAIL: circulation output gone"; exit 1; }
 say "all checks passed"
