@@ -15,25 +15,13 @@
 #include <vtkUnstructuredGrid.h>
 
 #include "pipeline/errors.hpp"
+#include "pipeline/face_key.hpp"
 #include "pipeline/log.hpp"
 #include "pipeline/tags.hpp"
 #include "preprocess/tet2hex/tet2hex.hpp"
 
 namespace pulmo::tet2hex {
 namespace {
-
-using Triple = std::array<vtkIdType, 3>;
-struct TripleHash {
-  size_t operator()(const Triple& t) const {
-    return (static_cast<size_t>(t[0]) * 73856093u) ^ (static_cast<size_t>(t[1]) * 19349663u) ^
-           (static_cast<size_t>(t[2]) * 83492791u);
-  }
-};
-Triple face_key(vtkIdType a, vtkIdType b, vtkIdType c) {
-  Triple t{a, b, c};
-  std::sort(t.begin(), t.end());
-  return t;
-}
 
 double signed_volume6(const double* a, const double* b, const double* c, const double* d) {
   double u[3], v[3], w[3];
@@ -85,7 +73,7 @@ class PointBuilder {
   vtkSmartPointer<vtkPoints> points_ = vtkSmartPointer<vtkPoints>::New();
   std::vector<vtkIdType> vertex_;
   std::unordered_map<uint64_t, vtkIdType> edges_;
-  std::unordered_map<Triple, vtkIdType, TripleHash> faces_;
+  std::unordered_map<FaceKey, vtkIdType, FaceKeyHash> faces_;
 };
 
 struct InputCells {
@@ -153,7 +141,7 @@ vtkSmartPointer<vtkUnstructuredGrid> split_tets_to_hexes(vtkUnstructuredGrid* te
   auto out = vtkSmartPointer<vtkUnstructuredGrid>::New();
   out->Allocate(static_cast<vtkIdType>(4 * in.tets.size() + 3 * in.triangles.size()));
   // The vertex opposite each boundary face, to orient the quads outward.
-  std::unordered_map<Triple, vtkIdType, TripleHash> behind;
+  std::unordered_map<FaceKey, vtkIdType, FaceKeyHash> behind;
   for (const auto& t : in.triangles) behind[face_key(t[0], t[1], t[2])] = -1;
 
   log::Progress progress("splitting tetrahedra", static_cast<long>(in.tets.size()));

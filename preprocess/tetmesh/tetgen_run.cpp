@@ -26,6 +26,7 @@
 #include <vtkPolyData.h>
 #include <vtkUnstructuredGrid.h>
 
+#include "pipeline/face_key.hpp"
 #include "pipeline/log.hpp"
 #include "pipeline/tags.hpp"
 #include "pipeline/units.hpp"
@@ -247,19 +248,6 @@ Run run_tetgen(const std::string& switches, tetgenio& in, TetgenResult& result, 
   return run;
 }
 
-using Triple = std::array<long, 3>;
-struct TripleHash {
-  size_t operator()(const Triple& t) const {
-    return (static_cast<size_t>(t[0]) * 73856093u) ^ (static_cast<size_t>(t[1]) * 19349663u) ^
-           (static_cast<size_t>(t[2]) * 83492791u);
-  }
-};
-Triple sorted(long a, long b, long c) {
-  Triple t{a, b, c};
-  std::sort(t.begin(), t.end());
-  return t;
-}
-
 // TetGen's -d: which input triangles it finds intersecting. Returns input triangle ids.
 std::vector<long> tetgen_detect_intersections(const Surface& s, const Options& o) {
   tetgenio in;
@@ -269,14 +257,14 @@ std::vector<long> tetgen_detect_intersections(const Surface& s, const Options& o
   Run run = run_tetgen("pzQMd", in, r, quiet);
   std::vector<long> found;
   if (run.outcome != Outcome::ok || r.faces.empty()) return found;
-  std::unordered_map<Triple, long, TripleHash> triangle_of;
+  std::unordered_map<FaceKey, long, FaceKeyHash> triangle_of;
   for (size_t t = 0; t < s.triangles.size(); ++t)
-    triangle_of[sorted(s.triangles[t][0], s.triangles[t][1], s.triangles[t][2])] = static_cast<long>(t);
+    triangle_of[face_key(s.triangles[t][0], s.triangles[t][1], s.triangles[t][2])] = static_cast<long>(t);
   const long n_input = static_cast<long>(s.points.size());
   for (size_t f = 0; 3 * f + 2 < r.faces.size(); ++f) {
     const long a = r.faces[3 * f], b = r.faces[3 * f + 1], c = r.faces[3 * f + 2];
     if (a >= n_input || b >= n_input || c >= n_input) continue;
-    auto it = triangle_of.find(sorted(a, b, c));
+    auto it = triangle_of.find(face_key(a, b, c));
     if (it != triangle_of.end()) found.push_back(s.source_triangle[it->second]);
   }
   std::sort(found.begin(), found.end());
@@ -390,9 +378,9 @@ vtkSmartPointer<vtkUnstructuredGrid> build_grid(TetgenResult& r, const Surface& 
   };
   auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
   grid->Allocate(n_tets + static_cast<long>(r.markers.size()));
-  std::unordered_map<Triple, int, TripleHash> opposite;  // boundary face -> vertex behind it
+  std::unordered_map<FaceKey, int, FaceKeyHash> opposite;  // boundary face -> vertex behind it
   for (size_t f = 0; f < r.markers.size(); ++f)
-    opposite[sorted(r.faces[3 * f], r.faces[3 * f + 1], r.faces[3 * f + 2])] = -1;
+    opposite[face_key(r.faces[3 * f], r.faces[3 * f + 1], r.faces[3 * f + 2])] = -1;
   double volume = 0;
   for (long t = 0; t < n_tets; ++t) {
     int* v = &r.tets[4 * static_cast<size_t>(t)];
@@ -403,7 +391,7 @@ vtkSmartPointer<vtkUnstructuredGrid> build_grid(TetgenResult& r, const Surface& 
     vtkIdType ids[4] = {use(v[0]), use(v[1]), use(v[2]), use(v[3])};
     grid->InsertNextCell(VTK_TETRA, 4, ids);
     for (int k = 0; k < 4; ++k) {
-      auto it = opposite.find(sorted(v[(k + 1) % 4], v[(k + 2) % 4], v[(k + 3) % 4]));
+      auto it = opposite.find(face_key(v[(k + 1) % 4], v[(k + 2) % 4], v[(k + 3) % 4]));
       if (it != opposite.end()) it->second = v[k];
     }
   }
@@ -411,7 +399,7 @@ vtkSmartPointer<vtkUnstructuredGrid> build_grid(TetgenResult& r, const Surface& 
   long untagged = 0, orphan = 0;
   for (size_t f = 0; f < r.markers.size(); ++f) {
     int* v = &r.faces[3 * f];
-    const int behind = opposite.at(sorted(v[0], v[1], v[2]));
+    const int behind = opposite.at(face_key(v[0], v[1], v[2]));
     if (behind < 0) {
       orphan++;
       continue;
