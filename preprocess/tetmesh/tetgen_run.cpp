@@ -132,28 +132,36 @@ bool write_vector(int fd, const std::vector<T>& v) {
   return true;
 }
 
+// How a read from TetGen's process ended.
+enum class ReadEnd { done, closed, timed_out };
+
 // Reads `bytes` unless `deadline` passes first (TetGen can also loop for ever, e.g. with
-// quality bounds it cannot meet).
-bool read_exact(int fd, char* p, size_t bytes, std::chrono::steady_clock::time_point deadline) {
+// quality bounds it cannot meet). A poll that times out counts as the deadline passing even
+// when the clock says a fraction of a millisecond is left: poll's timeout is whole
+// milliseconds, and treating that case as "closed" would wait for a child that never ends.
+ReadEnd read_exact(int fd, char* p, size_t bytes, std::chrono::steady_clock::time_point deadline) {
   while (bytes > 0) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now()).count();
-    if (left <= 0) return false;
+    if (left <= 0) return ReadEnd::timed_out;
     pollfd pfd{fd, POLLIN, 0};
-    const int ready = ::poll(&pfd, 1, static_cast<int>(std::min<long long>(left, 1000000)));
+    const int ready = ::poll(&pfd, 1, static_cast<int>(std::min<long long>(left + 1, 1000000)));
     if (ready < 0 && errno == EINTR) continue;
-    if (ready <= 0) return false;
+    if (ready == 0) return ReadEnd::timed_out;
+    if (ready < 0) return ReadEnd::closed;
     const ssize_t r = ::read(fd, p, bytes);
-    if (r <= 0) return false;
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return ReadEnd::closed;
     p += r, bytes -= static_cast<size_t>(r);
   }
-  return true;
+  return ReadEnd::done;
 }
 
 template <class T>
-bool read_vector(int fd, std::vector<T>& v, std::chrono::steady_clock::time_point deadline) {
+ReadEnd read_vector(int fd, std::vector<T>& v, std::chrono::steady_clock::time_point deadline) {
   uint64_t n = 0;
-  if (!read_exact(fd, reinterpret_cast<char*>(&n), sizeof n, deadline)) return false;
+  const ReadEnd end = read_exact(fd, reinterpret_cast<char*>(&n), sizeof n, deadline);
+  if (end != ReadEnd::done) return end;
   v.resize(n);
   return read_exact(fd, reinterpret_cast<char*>(v.data()), n * sizeof(T), deadline);
 }
@@ -204,11 +212,16 @@ void run_isolated(const std::string& switches, tetgenio& in, TetgenResult& resul
   TetgenResult r;
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::milliseconds(static_cast<long long>(1000 * timeout_s));
-  const bool got = read_vector(fds[0], r.points, deadline) && read_vector(fds[0], r.tets, deadline) &&
-                   read_vector(fds[0], r.faces, deadline) && read_vector(fds[0], r.markers, deadline);
+  ReadEnd end = read_vector(fds[0], r.points, deadline);
+  if (end == ReadEnd::done) end = read_vector(fds[0], r.tets, deadline);
+  if (end == ReadEnd::done) end = read_vector(fds[0], r.faces, deadline);
+  if (end == ReadEnd::done) end = read_vector(fds[0], r.markers, deadline);
   ::close(fds[0]);
-  const bool timed_out = !got && std::chrono::steady_clock::now() >= deadline;
-  if (timed_out) ::kill(pid, SIGKILL);
+  const bool got = end == ReadEnd::done;
+  const bool timed_out = end == ReadEnd::timed_out;
+  // Killed also when it closed the pipe without its arrays, so waitpid below can never
+  // wait on a process that is still running.
+  if (!got) ::kill(pid, SIGKILL);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
