@@ -34,9 +34,14 @@ void declare_parameters(Parameters& prm) {
             0.0)
       .text("linear solver/amg options",
             "-fieldsplit_1_pc_hypre_boomeramg_coarsen_type HMIS -fieldsplit_1_pc_hypre_boomeramg_interp_type ext+i "
-            "-fieldsplit_1_pc_hypre_boomeramg_P_max 4 -fieldsplit_1_pc_hypre_boomeramg_strong_threshold 0.5",
+            "-fieldsplit_1_pc_hypre_boomeramg_P_max 4 -fieldsplit_1_pc_hypre_boomeramg_strong_threshold 0.5 "
+            "-fieldsplit_1_pc_hypre_boomeramg_agg_nl 1 "
+            "-fieldsplit_1_pc_hypre_boomeramg_relax_type_down SOR/Jacobi "
+            "-fieldsplit_1_pc_hypre_boomeramg_relax_type_up backward-SOR/Jacobi",
             "BoomerAMG options of the Schur block (fieldsplit_1): HMIS coarsening with ext+i interpolation "
-            "keeps the operator complexity of the 125-point selfp matrix low; empty = hypre's defaults")
+            "and one level of aggressive coarsening keep the operator complexity of the 125-point selfp "
+            "matrix low; one forward Gauss-Seidel sweep down and one backward up cost half of hypre's "
+            "symmetric sweeps for a few more GMRES iterations; empty = hypre's defaults")
       .boolean("linear solver/direct matrix insertion", true,
                "add element matrices straight into PETSc's CSR arrays at positions found once (the pattern is "
                "fixed); false: MatSetValuesBlockedLocal for every cell (same values, slower)")

@@ -85,7 +85,13 @@ off_amg="linear solver/amg options="
 off_ins="linear solver/direct matrix insertion=false"
 run ablation before thesis 2 short "before: PC rebuilt every step, hypre default AMG, MatSetValuesBlockedLocal" \
   --set "$off_pc" --set "$off_amg" --set "$off_ins"
-run ablation amg thesis 2 short "+ BoomerAMG HMIS / ext+i / P_max 4 / threshold 0.5" --set "$off_pc" --set "$off_ins"
+hmis="linear solver/amg options=-fieldsplit_1_pc_hypre_boomeramg_coarsen_type HMIS \
+-fieldsplit_1_pc_hypre_boomeramg_interp_type ext+i -fieldsplit_1_pc_hypre_boomeramg_P_max 4 \
+-fieldsplit_1_pc_hypre_boomeramg_strong_threshold 0.5"
+run ablation amg thesis 2 short "+ BoomerAMG HMIS / ext+i / P_max 4 / threshold 0.5" --set "$off_pc" --set "$off_ins" \
+  --set "$hmis"
+run ablation smoother thesis 2 short "+ one-way Gauss-Seidel sweeps, aggressive coarsening on level 1" \
+  --set "$off_pc" --set "$off_ins"
 run ablation reuse thesis 2 short "+ preconditioner reuse (rebuild every 20 steps or on need)" --set "$off_ins"
 run ablation direct thesis 2 short "+ direct CSR insertion (= after, all defaults)"
 runs+="]"
