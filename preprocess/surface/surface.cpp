@@ -96,10 +96,11 @@ ValveSizing preset_sizing(const std::string& preset) {
     s.h_far = 8e-3;  // thesis 3.1: 8 mm at the bifurcation
     s.ramp = 0.012;
   } else if (preset == "demo") {
-    // About 4x fewer cells outside the band: the far length alone cannot do it (the
-    // ramp's small cells and the caps' rims dominate there), so the ramp is short and
-    // the rims coarser (kDemoMinRimEdges).
-    s.h_far = 15e-3;
+    // Fewer cells outside the band through a short ramp and coarser rims
+    // (kDemoMinRimEdges), not a longer far length: with 15 mm the branches were one or
+    // two cells across and their numerical resistance failed Scenario Trial's slice
+    // velocity and bifurcation pressure checks (README 'Presets'); 8 mm passes them.
+    s.h_far = 8e-3;
     s.ramp = 0.003;
   } else {
     throw InternalError("unknown sizing preset " + preset);
