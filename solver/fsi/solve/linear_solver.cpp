@@ -37,11 +37,12 @@ void declare_parameters(Parameters& prm) {
             "-fieldsplit_1_pc_hypre_boomeramg_P_max 4 -fieldsplit_1_pc_hypre_boomeramg_strong_threshold 0.5 "
             "-fieldsplit_1_pc_hypre_boomeramg_agg_nl 1 "
             "-fieldsplit_1_pc_hypre_boomeramg_relax_type_down SOR/Jacobi "
-            "-fieldsplit_1_pc_hypre_boomeramg_relax_type_up backward-SOR/Jacobi",
+            "-fieldsplit_1_pc_hypre_boomeramg_grid_sweeps_up 0",
             "BoomerAMG options of the Schur block (fieldsplit_1): HMIS coarsening with ext+i interpolation "
             "and one level of aggressive coarsening keep the operator complexity of the 125-point selfp "
-            "matrix low; one forward Gauss-Seidel sweep down and one backward up cost half of hypre's "
-            "symmetric sweeps for a few more GMRES iterations; empty = hypre's defaults")
+            "matrix low; a V(1,0) cycle with one forward Gauss-Seidel sweep reads each level's matrix "
+            "a quarter as often as hypre's symmetric V(1,1) for a few more GMRES iterations; empty = "
+            "hypre's defaults")
       .boolean("linear solver/direct matrix insertion", true,
                "add element matrices straight into PETSc's CSR arrays at positions found once (the pattern is "
                "fixed); false: MatSetValuesBlockedLocal for every cell (same values, slower)")

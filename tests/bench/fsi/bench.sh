@@ -90,7 +90,7 @@ hmis="linear solver/amg options=-fieldsplit_1_pc_hypre_boomeramg_coarsen_type HM
 -fieldsplit_1_pc_hypre_boomeramg_strong_threshold 0.5"
 run ablation amg thesis 2 short "+ BoomerAMG HMIS / ext+i / P_max 4 / threshold 0.5" --set "$off_pc" --set "$off_ins" \
   --set "$hmis"
-run ablation smoother thesis 2 short "+ one-way Gauss-Seidel sweeps, aggressive coarsening on level 1" \
+run ablation smoother thesis 2 short "+ aggressive coarsening on level 1, V(1,0) cycle of forward Gauss-Seidel" \
   --set "$off_pc" --set "$off_ins"
 run ablation reuse thesis 2 short "+ preconditioner reuse (rebuild every 20 steps or on need)" --set "$off_ins"
 run ablation direct thesis 2 short "+ direct CSR insertion (= after, all defaults)"

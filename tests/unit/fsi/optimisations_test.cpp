@@ -2,9 +2,10 @@
 // pulsatile run through a valve opening (a flat resistive disc swinging downstream, so the
 // band moves) with every optimisation off (preconditioner rebuilt every step, BoomerAMG at
 // hypre's defaults, MatSetValuesBlockedLocal for every cell, exact distance at every point
-// of the valve's box) and on (the defaults), at a tight linear tolerance (1e-12: GMRES's
-// relative tolerance bounds the preconditioned residual, so two preconditioners leave
-// solutions that differ by about cond x tolerance). max |on - off| over the velocity
+// of the valve's box) and on (the defaults), at a tight linear tolerance (1e-12 on the true
+// residual, GMRES preconditioned from the right: with the default left preconditioning the
+// tolerance bounds the preconditioned residual, so two preconditioners would leave solutions
+// that differ by about cond x tolerance). max |on - off| over the velocity
 // components / max |u|, and the same for p, must stay below 1e-6 (the bound issue 7 sets for
 // runs on other rank counts, whose preconditioners differ too); the "on" run must really
 // have reused its preconditioner. The optimised element kernel is checked against the reference one in
@@ -13,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 #include "support/pipe_mesh.hpp"
@@ -33,6 +35,9 @@ std::vector<std::string> settings(const std::string& table) {
           "boundary conditions/wall=wall",
           "boundary conditions/pressure=inlet: 50*sin(pi*t/0.02); outlet: 0",
           "linear solver/relative tolerance=1e-12",
+          // Right preconditioning: GMRES then bounds the true residual, the same quantity for
+          // both preconditioners (left, it bounds B r, and a weaker B loosens the solution).
+          "linear solver/petsc options=-ksp_pc_side right",
           "output/every=1000",
           "output/checkpoint every=5"};
 }
@@ -76,6 +81,7 @@ TEST(FsiOptimisations, SameFieldsWithAndWithoutEverySpeedUp) {
       diff = std::max(diff, std::abs(fast.solution[i] - slow.solution[i]));
     }
     ASSERT_GT(scale, 0.0) << "field " << field;
+    std::printf("%s: max |on - off| / max |off| = %.3g\n", field ? "p" : "u", diff / scale);
     EXPECT_LT(diff / scale, 1e-6) << (field ? "p" : "u") << ": max |on - off| = " << diff << ", max |off| = " << scale;
   }
 }
