@@ -43,6 +43,10 @@ void declare_parameters(Parameters& prm) {
             "matrix low; a V(1,0) cycle with one forward Gauss-Seidel sweep reads each level's matrix "
             "a quarter as often as hypre's symmetric V(1,1) for a few more GMRES iterations; empty = "
             "hypre's defaults")
+      .boolean("linear solver/extrapolated initial guess", true,
+               "start GMRES from 2 x^n - x^(n-1) instead of x^n: GMRES's tolerance is relative to the "
+               "right-hand side, so a closer start needs fewer iterations for the same accuracy; the first "
+               "step of a run and the step after a checkpoint start from x^n (so a restart repeats it)")
       .boolean("linear solver/direct matrix insertion", true,
                "add element matrices straight into PETSc's CSR arrays at positions found once (the pattern is "
                "fixed); false: MatSetValuesBlockedLocal for every cell (same values, slower)")

@@ -74,6 +74,7 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   // 4. State: at rest, or from a checkpoint.
   x_ = dofs_->create_ghosted_vector();
   x_prev_ = dofs_->create_ghosted_vector();
+  x_older_ = dofs_->create_ghosted_vector();
   valve_.c = motion_->mode() == riis::ValveMotion::Mode::full_fsi ? prm.get_real("valve/initial opening")
                                                                   : motion_->prescribed(t0_);
   if (motion_->mode() == riis::ValveMotion::Mode::none) valve_.c = 0;
@@ -107,6 +108,7 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
 Simulation::~Simulation() {
   VecDestroy(&x_);
   VecDestroy(&x_prev_);
+  VecDestroy(&x_older_);
 }
 
 void Simulation::check_valves() {
@@ -296,6 +298,7 @@ nlohmann::json Simulation::run() {
   const double wall_start = MPI_Wtime();
   const long every = prm_.get_int("output/every"), checkpoint_every = prm_.get_int("output/checkpoint every");
   const bool fail_on_its = prm_.get_bool("linear solver/fail on no convergence");
+  const bool extrapolate = prm_.get_bool("linear solver/extrapolated initial guess");
   const bool full_fsi = motion_->needs_integrals();
   // Monitor columns (pipeline/README.md).
   std::vector<std::string> columns = {"t", "c", "dc_dt"};
@@ -347,11 +350,14 @@ nlohmann::json Simulation::run() {
     st.level_set = MPI_Wtime() - t1;
     // Step 4: assemble and solve.
     PULMO_PETSC(VecCopy(x_, x_prev_));
+    if (extrapolate && have_older_) PULMO_PETSC(VecAXPBY(x_, -1.0, 2.0, x_older_));  // 2 x^n - x^(n-1)
     t1 = MPI_Wtime();
     system_->assemble(t, x_prev_, coefficients_, band_->empty() ? nullptr : band_.get(), x_);
     st.assembly = MPI_Wtime() - t1;
     const auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, preconditioner_due(n, last_its));
     last_its = r.iterations;
+    if (extrapolate) PULMO_PETSC(VecCopy(x_prev_, x_older_));
+    have_older_ = extrapolate;
     if (r.preconditioner_rebuilt) {
       preconditioner_built(n, r.iterations);
       ++pc_builds;
@@ -396,6 +402,7 @@ nlohmann::json Simulation::run() {
     if (n % checkpoint_every == 0 || n == n_steps_) {
       io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, checkpoint_state());
       pc_.force = true;  // a run restarted from here builds its preconditioner afresh: so do we
+      have_older_ = false;  // and has no x^(n-1) for its first initial guess: nor do we
     }
     st.output = MPI_Wtime() - t1;
     st.total = MPI_Wtime() - step_start;

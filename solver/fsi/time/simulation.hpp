@@ -73,6 +73,8 @@ class Simulation {
   std::vector<std::string> valve_files_;
   kernels::FluidCoefficients coefficients_;
   Vec x_ = nullptr, x_prev_ = nullptr;
+  Vec x_older_ = nullptr;      // x^(n-1), for the extrapolated initial guess
+  bool have_older_ = false;    // false on a run's first step and after a checkpoint
   riis::ValveState valve_;
   double t0_ = 0, dt_ = 0, t_ = 0, max_velocity_ = 0;
   long step_ = 0, n_steps_ = 0, outputs_written_ = 0;

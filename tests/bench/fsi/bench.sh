@@ -83,17 +83,20 @@ fi
 off_pc="linear solver/preconditioner rebuild every=1"
 off_amg="linear solver/amg options="
 off_ins="linear solver/direct matrix insertion=false"
+off_x0="linear solver/extrapolated initial guess=false"
 run ablation before thesis 2 short "before: PC rebuilt every step, hypre default AMG, MatSetValuesBlockedLocal" \
-  --set "$off_pc" --set "$off_amg" --set "$off_ins"
+  --set "$off_pc" --set "$off_amg" --set "$off_ins" --set "$off_x0"
 hmis="linear solver/amg options=-fieldsplit_1_pc_hypre_boomeramg_coarsen_type HMIS \
 -fieldsplit_1_pc_hypre_boomeramg_interp_type ext+i -fieldsplit_1_pc_hypre_boomeramg_P_max 4 \
 -fieldsplit_1_pc_hypre_boomeramg_strong_threshold 0.5"
 run ablation amg thesis 2 short "+ BoomerAMG HMIS / ext+i / P_max 4 / threshold 0.5" --set "$off_pc" --set "$off_ins" \
-  --set "$hmis"
+  --set "$hmis" --set "$off_x0"
 run ablation smoother thesis 2 short "+ aggressive coarsening on level 1, V(1,0) cycle of forward Gauss-Seidel" \
-  --set "$off_pc" --set "$off_ins"
-run ablation reuse thesis 2 short "+ preconditioner reuse (rebuild every 20 steps or on need)" --set "$off_ins"
-run ablation direct thesis 2 short "+ direct CSR insertion (= after, all defaults)"
+  --set "$off_pc" --set "$off_ins" --set "$off_x0"
+run ablation reuse thesis 2 short "+ preconditioner reuse (rebuild every 20 steps or on need)" --set "$off_ins" \
+  --set "$off_x0"
+run ablation direct thesis 2 short "+ direct CSR insertion" --set "$off_x0"
+run ablation extrapolate thesis 2 short "+ extrapolated initial guess (= after, all defaults)"
 runs+="]"
 echo "$runs" > "$work/runs.json"
 # Matrix sizes of the Krylov solve (one step, thesis mesh, 2 ranks) for the byte model.

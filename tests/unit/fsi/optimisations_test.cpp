@@ -2,7 +2,7 @@
 // pulsatile run through a valve opening (a flat resistive disc swinging downstream, so the
 // band moves) with every optimisation off (preconditioner rebuilt every step, BoomerAMG at
 // hypre's defaults, MatSetValuesBlockedLocal for every cell, exact distance at every point
-// of the valve's box) and on (the defaults), at a tight linear tolerance (1e-12 on the true
+// of the valve's box, GMRES started from the last solution) and on (the defaults), at a tight linear tolerance (1e-12 on the true
 // residual, GMRES preconditioned from the right: with the default left preconditioning the
 // tolerance bounds the preconditioned residual, so two preconditioners would leave solutions
 // that differ by about cond x tolerance). max |on - off| over the velocity
@@ -64,7 +64,8 @@ TEST(FsiOptimisations, SameFieldsWithAndWithoutEverySpeedUp) {
 
   auto off = settings(table);
   off.insert(off.end(), {"linear solver/preconditioner rebuild every=1", "linear solver/amg options=",
-                         "linear solver/direct matrix insertion=false", "valve/band shortcuts=false"});
+                         "linear solver/direct matrix insertion=false", "valve/band shortcuts=false",
+                         "linear solver/extrapolated initial guess=false"});
   const auto slow = run_case(mesh, off, folder + "/off", disc());
   const auto fast = run_case(mesh, settings(table), folder + "/on", disc());
 
