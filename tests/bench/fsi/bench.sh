@@ -5,7 +5,7 @@
 # on 1 and 2 ranks; a moving valve on the thesis mesh (level-set share); the before/after
 # table of the optimisations (each switched by a parameter); the element kernel's CPU time.
 # Prints a Markdown section; writes WORK/bench.json. 28 min at load 12 on the 2 shared cores
-# with 10 + 5 steps (session 2); the defaults (8 + 4 steps) aim at < 20 min.
+# with 10 + 5 steps (session 2); the defaults (8 + 4 steps, a 300-step long run) aim at < 20 min.
 # Usage: bench.sh BUILD_DIR WORK_DIR [STEPS]
 set -euo pipefail
 build=$(cd "$1" && pwd)
@@ -25,6 +25,11 @@ else
   cp "$work/machine/bench.json" "$work/stream.json"
 fi
 "$build/bin/fsi-kernel-bench" > "$work/kernel.json"
+# The same kernel on both cores at once: how much a compute-bound stage can gain from the
+# second core of this machine (it bounds the 1 -> 2 rank efficiency of assembly).
+"$build/bin/fsi-kernel-bench" > "$work/kernel-pair-0.json" &
+"$build/bin/fsi-kernel-bench" > "$work/kernel-pair-1.json"
+wait
 
 "$build/bin/fsi-pipe-mesh" "$work/demo.vtu" 8 4 80 0.012 0.08 > /dev/null
 "$build/bin/fsi-pipe-mesh" "$work/half-thesis.vtu" 12 6 70 0.012 0.08 > /dev/null
@@ -36,7 +41,7 @@ if [ -x "$build/bin/fsi-disc-valve" ]; then
 fi
 printf 't,c\n0,0\n0.01,1\n' > "$work/ramp.csv"
 
-prm() {  # prm NAME STEPS MOTION
+prm() {  # prm NAME STEPS MOTION [OUTPUT_EVERY CHECKPOINT_EVERY]
   cat > "$work/$1.prm" <<PRM
 subsection time
   set time step = 1e-4
@@ -51,8 +56,8 @@ subsection boundary conditions
   set pressure = inlet: 1000*sin(pi*t/0.3); outlet: 0
 end
 subsection output
-  set every = 100000
-  set checkpoint every = 100000
+  set every = ${4:-100000}
+  set checkpoint every = ${5:-100000}
   set progress = false
 end
 PRM
@@ -60,6 +65,11 @@ PRM
 prm none "$steps" none
 prm short 4 none
 prm valve "$steps" table
+# A long run as a thesis systole runs (outputs every 100 steps, checkpoint every 500, the
+# preconditioner rebuilt every 100 steps as data/defaults/fsi.thesis.prm says): its
+# mean step, preconditioner rebuilds and outputs included, times 3500 is the systole.
+long_steps=${BENCH_LONG_STEPS:-300}
+prm long "$long_steps" none 100 500
 
 runs="["
 run() {  # run GROUP NAME MESH NP PRM LABEL [pulmo-fsi options...]
@@ -75,6 +85,7 @@ run() {  # run GROUP NAME MESH NP PRM LABEL [pulmo-fsi options...]
 for mesh in demo half-thesis thesis; do
   for np in 1 2; do run scaling "$mesh-np$np" "$mesh" "$np" none ""; done
 done
+run long thesis-long-np2 thesis 2 long "" --set "linear solver/preconditioner rebuild every=100"  # as fsi.thesis.prm
 if [ $valve -eq 1 ]; then
   run valve thesis-valve-np2 thesis 2 valve "" --valve "$work/valve.vtp"
   run valve thesis-valve-exact-np2 thesis 2 valve "" --valve "$work/valve.vtp" --set "valve/band shortcuts=false"

@@ -18,6 +18,8 @@ work = sys.argv[1]
 runs = json.load(open(os.path.join(work, "runs.json")))
 stream = json.load(open(os.path.join(work, "stream.json")))
 kernel = json.load(open(os.path.join(work, "kernel.json")))
+pair = [json.load(open(os.path.join(work, "kernel-pair-%d.json" % i)))
+        for i in range(2) if os.path.exists(os.path.join(work, "kernel-pair-%d.json" % i))]
 SPLIT = ["assembly_s", "level_set_s", "pc_setup_s", "solve_s", "output_s"]
 
 
@@ -161,6 +163,14 @@ res["before_after"] = ba
 p("")
 p("Element kernel (CPU time per hexahedron, fsi-kernel-bench): reference %.2f us, optimised %.2f us (x %.2f)." % (
     kernel["reference_us"], kernel["optimised_us"], kernel["reference_us"] / kernel["optimised_us"]))
+core_gain = None
+if len(pair) == 2:
+    both = [q["optimised_us"] for q in pair]
+    core_gain = sum(kernel["optimised_us"] / b for b in both)  # throughput of 2 cores / 1 core
+    p("The same kernel on both cores at once: %.2f and %.2f us per hexahedron, so two cores do %.2f x the work of "
+      "one on compute-bound code (%.0f %% efficiency at best for assembly on this machine)." % (
+          both[0], both[1], core_gain, 50 * core_gain))
+    res["kernel_two_cores_gain"] = core_gain
 lv = [data.get("thesis-valve-exact-np2"), v]
 if all(lv):
     p("Valve band (moving valve, per step): exact distance at every point of the valve's box %.4f s, near() + "
@@ -168,12 +178,25 @@ if all(lv):
                                             lv[0]["median"]["level_set_s"] / max(lv[1]["median"]["level_set_s"], 1e-12)))
     res["level_set_before_after_s"] = [lv[0]["median"]["level_set_s"], lv[1]["median"]["level_set_s"]]
 p("")
+longrun = data.get("thesis-long-np2")
+if longrun:
+    m, mean = longrun["median"], longrun["mean"]
+    p("Long run (thesis mesh, 2 ranks, %d steps, fields every 100 steps, checkpoint every 500 as "
+      "preconditioner rebuilt every 100 steps, as data/defaults/fsi.thesis.prm): mean step %.3f s (median %.3f), %s preconditioner builds, %.1f GMRES "
+      "iterations per step on average; mean per step: assembly %.3f, PC set-up %.3f, solve %.3f, output %.4f s." % (
+          longrun["steps"], mean["step_s"], m["step_s"], longrun["rebuilds"], mean["krylov_its"],
+          mean["assembly_s"], mean["pc_setup_s"], mean["solve_s"], mean["output_s"]))
+    res["long_run"] = {"steps": longrun["steps"], "mean_step_s": mean, "median_step_s": m,
+                       "preconditioner_builds": longrun["rebuilds"]}
+    p("")
 # Targets.
 t = data.get("thesis-np2")
 if t:
     m, mean = t["median"], t["mean"]
     bw = fraction_of_stream(t, 2)
-    systole = 3500 * mean["step_s"] / 60
+    longrun = data.get("thesis-long-np2")
+    systole_step = longrun["mean"]["step_s"] if longrun else mean["step_s"]
+    systole = 3500 * systole_step / 60
     p("Targets (thesis mesh, 2 ranks):")
     p("")
     p("| target | measured | met |")
@@ -185,7 +208,9 @@ if t:
              "%.1f %%" % (100 * res.get("level_set_share_valve_moving", 0)),
              res.get("level_set_share_valve_moving", 1) <= 0.05),
             ("peak memory < 2 GB (all ranks)", "%.0f MB" % (2 * t["peak_rss_MB"]), 2 * t["peak_rss_MB"] < 2048),
-            ("systole, 3500 steps < 30 min", "%.1f min" % systole, systole < 30)]
+            ("systole, 3500 steps < 30 min", "%.1f min (%s mean step %.3f s)" % (
+                systole, "%d-step run's" % longrun["steps"] if longrun else "short run's", systole_step),
+             systole < 30)]
     for name, val, ok in rows:
         p("| %s | %s | %s |" % (name, val, "yes" if ok else "**no**"))
     res["targets"] = [{"target": a, "measured": b, "met": c} for a, b, c in rows]
@@ -199,6 +224,17 @@ if t:
           sizes["operator_complexity"], bw["stream_GBs"], m["krylov_its"], bw["min_solve_s_at_stream"], m["solve_s"],
           100 * bw["solve_fraction"], 100 * bw["assembly_fraction"], kernel["optimised_us"],
           t["summary"]["cells"] // 2))
+    p("")
+t1 = data.get("thesis-np1")
+if t and t1 and core_gain:
+    a1, a2 = t1["median"]["assembly_s"], t["median"]["assembly_s"]
+    s1, s2 = t1["median"]["solve_s"], t["median"]["solve_s"]
+    p("What bounds the parallel efficiency: assembly goes %.3f -> %.3f s from 1 to 2 ranks (x %.2f; the element "
+      "kernel alone gains x %.2f from the second core, above) and the solve %.3f -> %.3f s (x %.2f, memory-bound: "
+      "STREAM gains x %.2f); 1 -> 2 rank efficiency is therefore capped near %.0f %% on this machine for the "
+      "compute-bound half of the step, whatever the code does." % (
+          a1, a2, a1 / a2, core_gain, s1, s2, s1 / s2,
+          stream["stream_2_threads"]["best_GBs"] / stream["stream_1_thread"]["best_GBs"], 50 * core_gain))
     p("")
 p("Peak RSS: the largest rank's maximum resident set (GNU time over mpirun); the total is at most ranks x that.")
 json.dump(res, open(os.path.join(work, "bench.json"), "w"), indent=1)
