@@ -65,6 +65,9 @@ class ValveLibrarySurface : public ImmersedSurface {
   BandSample evaluate(const Vec3& x, double eps) const override { return level_set_.evaluate(x, eps); }
   bool near(const Vec3& x, double radius) const override { return level_set_.near(x, radius); }
   BandSample evaluate_in_band(const Vec3& x, double eps) const override { return level_set_.evaluate_in_band(x, eps); }
+  void evaluate_in_band_many(const std::vector<Vec3>& x, double eps, std::vector<BandSample>& out) const override {
+    level_set_.evaluate_many(x, eps, true, out);
+  }
   Vec3 mean_normal() const override { return mean_normal_; }
   Vec3 centroid() const override { return centroid_; }
   std::string source() const override { return surface_.source; }

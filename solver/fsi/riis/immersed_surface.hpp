@@ -8,6 +8,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "solver/fsi/fsi_types.hpp"
 #include "solver/fsi/valve/valve_geometry.hpp"
@@ -28,6 +29,12 @@ class ImmersedSurface {
   // exact distance (in_band = false, phi unspecified). Defaults: the exact evaluate.
   virtual bool near(const Vec3& x, double radius) const { return std::abs(evaluate(x, radius).phi) <= radius; }
   virtual BandSample evaluate_in_band(const Vec3& x, double eps) const { return evaluate(x, eps); }
+  // evaluate_in_band at several nearby points (a cell's Gauss points): the valve library
+  // starts each search from the previous point's closest triangle.
+  virtual void evaluate_in_band_many(const std::vector<Vec3>& x, double eps, std::vector<BandSample>& out) const {
+    out.resize(x.size());
+    for (size_t i = 0; i < x.size(); ++i) out[i] = evaluate_in_band(x[i], eps);
+  }
   // Area-weighted mean of the oriented normal and the centroid of the closed surface.
   virtual Vec3 mean_normal() const = 0;
   virtual Vec3 centroid() const = 0;

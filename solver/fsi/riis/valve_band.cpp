@@ -50,6 +50,10 @@ void ValveBand::rebuild() {
   std::vector<std::array<double, 6>> boxes;
   for (const auto& s : surfaces_) boxes.push_back(s->bounding_box(eps));
   const auto& quad = kernels::hex_gauss_2x2x2();
+  std::array<std::array<double, 8>, 8> shape;  // N_a at Gauss point q
+  for (int q = 0; q < 8; ++q) shape[q] = kernels::hex_shape(quad[q].xi);
+  std::vector<Vec3> gauss_points(8);
+  std::vector<BandSample> band(8);
   for (size_t c = 0; c < mesh_.cells.size(); ++c) {
     std::array<Vec3, 8> x;
     std::array<double, 6> cb{1e300, -1e300, 1e300, -1e300, 1e300, -1e300};
@@ -73,9 +77,17 @@ void ValveBand::rebuild() {
       // The Gauss points lie within half_diagonal of the centre: one cheap test per cell,
       // then the band-only evaluation (no exact distance for points out of the band).
       if (p_.band_shortcuts && !surfaces_[k]->near(centre, eps + half_diagonal)) continue;
+      for (int q = 0; q < 8; ++q) {  // positions only: hex_geometry's Jacobian was a fifth of the update
+        gauss_points[q] = Vec3::Zero();
+        for (int a = 0; a < 8; ++a) gauss_points[q] += shape[q][a] * x[a];
+      }
+      if (p_.band_shortcuts) {
+        surfaces_[k]->evaluate_in_band_many(gauss_points, eps, band);
+      } else {
+        for (int q = 0; q < 8; ++q) band[q] = surfaces_[k]->evaluate(gauss_points[q], eps);
+      }
       for (int q = 0; q < 8; ++q) {
-        const auto geo = kernels::hex_geometry(x, quad[q].xi);
-        const auto s = p_.band_shortcuts ? surfaces_[k]->evaluate_in_band(geo.x, eps) : surfaces_[k]->evaluate(geo.x, eps);
+        const auto& s = band[q];
         if (!s.in_band) continue;
         const double delta = smeared_delta(s.phi, eps);
         if (delta <= 0) continue;

@@ -181,7 +181,7 @@ p("")
 longrun = data.get("thesis-long-np2")
 if longrun:
     m, mean = longrun["median"], longrun["mean"]
-    p("Long run (thesis mesh, 2 ranks, %d steps, fields every 100 steps, checkpoint every 500 as "
+    p("Long run (thesis mesh, 2 ranks, %d steps, fields every 100 steps, checkpoint every 500, "
       "preconditioner rebuilt every 100 steps, as data/defaults/fsi.thesis.prm): mean step %.3f s (median %.3f), %s preconditioner builds, %.1f GMRES "
       "iterations per step on average; mean per step: assembly %.3f, PC set-up %.3f, solve %.3f, output %.4f s." % (
           longrun["steps"], mean["step_s"], m["step_s"], longrun["rebuilds"], mean["krylov_its"],
@@ -229,12 +229,18 @@ t1 = data.get("thesis-np1")
 if t and t1 and core_gain:
     a1, a2 = t1["median"]["assembly_s"], t["median"]["assembly_s"]
     s1, s2 = t1["median"]["solve_s"], t["median"]["solve_s"]
-    p("What bounds the parallel efficiency: assembly goes %.3f -> %.3f s from 1 to 2 ranks (x %.2f; the element "
-      "kernel alone gains x %.2f from the second core, above) and the solve %.3f -> %.3f s (x %.2f, memory-bound: "
-      "STREAM gains x %.2f); 1 -> 2 rank efficiency is therefore capped near %.0f %% on this machine for the "
-      "compute-bound half of the step, whatever the code does." % (
-          a1, a2, a1 / a2, core_gain, s1, s2, s1 / s2,
-          stream["stream_2_threads"]["best_GBs"] / stream["stream_1_thread"]["best_GBs"], 50 * core_gain))
+    stream_gain = stream["stream_2_threads"]["best_GBs"] / stream["stream_1_thread"]["best_GBs"]
+    head = ("What bounds the parallel efficiency: assembly goes %.3f -> %.3f s from 1 to 2 ranks (x %.2f; the "
+            "element kernel alone gains x %.2f from the second core, above) and the solve %.3f -> %.3f s (x %.2f; "
+            "memory-bound, and STREAM gains x %.2f). " % (a1, a2, a1 / a2, core_gain, s1, s2, s1 / s2, stream_gain))
+    if core_gain < 1.8:
+        p(head + "The machine's second core adds only %.0f %% of the first on compute-bound code while measuring, "
+          "so 1 -> 2 rank efficiency is capped near %.0f %% for the assembly half of the step." % (
+              100 * (core_gain - 1), 50 * core_gain))
+    else:
+        p(head + "The cores do not limit it while measuring: what is lost lies in the parts of assembly besides the "
+          "kernel (ghost rows sent through PETSc's stash at MatAssemblyEnd, boundary terms) and in the solve's "
+          "halo exchanges and reductions.")
     p("")
 p("Peak RSS: the largest rank's maximum resident set (GNU time over mpirun); the total is at most ranks x that.")
 json.dump(res, open(os.path.join(work, "bench.json"), "w"), indent=1)
