@@ -4,17 +4,19 @@
 # so that both move the surface and update the level set every step) on the same mesh,
 # back to back. Target: ratio <= 1.15.
 #   bench.sh BUILD_DIR WORK_DIR   -> Markdown on stdout, WORK_DIR/bench.json
-# Inputs: PULMO_VALVE_INPUTS/<case>/demo (default SOURCE/runs/patient-a/demo) and the case's
-# calibrated data/cases/<case>/fsi.demo.prm; BENCH_T0, BENCH_STEPS (default 0.19, 12: the
-# opening, where the valve moves every step), FSI_RANKS (default 2).
+# Inputs: PULMO_VALVE_INPUTS/<case>/demo (default SOURCE/runs/patient-a/demo, made by make demo)
+# and the case's calibrated data/cases/<case>/fsi.demo.prm, else data/defaults/fsi.demo.prm;
+# BENCH_T0, BENCH_STEPS (default 0.19, 12: the opening, where the valve moves every step),
+# FSI_RANKS (default 2).
 set -euo pipefail
 build=$(cd "$1" && pwd) work=$2
 src=$(cd "$(dirname "$0")/../../.." && pwd)
 case=${BENCH_CASE:-patient-a}
 inputs="${PULMO_VALVE_INPUTS:-$src/runs}/$case/demo"
-prm="$src/data/cases/$case/fsi.demo.prm"
+prm="$src/data/cases/$case/fsi.demo.prm"  # the case's calibrated parameters, else the defaults
+[ -e "$prm" ] || prm="$src/data/defaults/fsi.demo.prm"
 for f in "$inputs/hex.vtu" "$inputs/valve.vtp" "$prm" "$build/bin/pulmo-fsi"; do
-  [ -e "$f" ] || { echo "## fsi-valve bench: skipped ($f missing)"; exit 0; }
+  [ -e "$f" ] || { echo "## fsi-valve bench: skipped ($f missing; \`make demo\` makes the inputs)"; exit 0; }
 done
 mkdir -p "$work"
 t0=${BENCH_T0:-0.19} steps=${BENCH_STEPS:-12}
