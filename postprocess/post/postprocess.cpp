@@ -350,6 +350,13 @@ std::string final_name_busy(const std::string& out) {
   return "it exists, is not empty and is not a pulmo-post output (no report.html)";
 }
 
+// A number of a summary.json entry; NaN when it is absent or null (pulmo-fsi writes null for
+// the end of an opening or closing still under way when the run stops).
+double number_or_nan(const json& entry, const char* key) {
+  const auto it = entry.find(key);
+  return it != entry.end() && it->is_number() ? it->get<double>() : std::nan("");
+}
+
 // Reads the valve events pulmo-fsi computed (summary.json), never recomputing them.
 std::vector<ValveEvent> read_valve_events(const std::string& summary, json& summary_json) {
   std::vector<ValveEvent> events;
@@ -362,9 +369,9 @@ std::vector<ValveEvent> read_valve_events(const std::string& summary, json& summ
   for (const auto& e : summary_json.value("valve_events", json::array())) {
     ValveEvent v;
     v.kind = e.value("kind", "");
-    v.start = e.value("start", std::nan(""));
-    v.end = e.value("end", std::nan(""));
-    v.jump_at_start_Pa = e.value("jump_at_start_Pa", std::nan(""));
+    v.start = number_or_nan(e, "start");
+    v.end = number_or_nan(e, "end");
+    v.jump_at_start_Pa = number_or_nan(e, "jump_at_start_Pa");
     events.push_back(v);
   }
   return events;

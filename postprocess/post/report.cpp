@@ -113,8 +113,10 @@ std::string report_html(const ReportInput& in) {
   } else {
     h += "<table><tr><th>kind</th><th>start [s]</th><th>end [s]</th><th>jump at start [Pa]</th><th>[mmHg]</th></tr>\n";
     for (const auto& e : in.events)
-      h += fmt::format("<tr><td>{}</td><td>{:.4f}</td><td>{:.4f}</td><td>{:.4g}</td><td>{:.3g}</td></tr>\n",
-                       html_escape(e.kind), e.start, e.end, e.jump_at_start_Pa, e.jump_at_start_Pa / 133.322);
+      h += fmt::format("<tr><td>{}</td><td>{:.4f}</td><td>{}</td><td>{:.4g}</td><td>{:.3g}</td></tr>\n",
+                       html_escape(e.kind), e.start,
+                       std::isfinite(e.end) ? fmt::format("{:.4f}", e.end) : std::string("under way when the run ended"),
+                       e.jump_at_start_Pa, e.jump_at_start_Pa / 133.322);
     h += "</table>\n";
   }
   h += "<p>Tables: <a href=\"control_volumes.csv\">control_volumes.csv</a>, <a href=\"benchmarks.csv\">benchmarks.csv</a>, "

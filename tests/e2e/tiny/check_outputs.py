@@ -48,8 +48,9 @@ rows = list(csv.DictReader(open(os.path.join(run, "fsi/monitor.csv"))))
 check(len(rows) == summary["steps"], f"monitor.csv has {len(rows)} rows for {summary['steps']} steps")
 q_in = [float(r["Q_inlet"]) for r in rows]
 check(all(math.isfinite(q) for q in q_in), "Q_inlet finite at every step")
-opened = [float(r["Q_inlet"]) for r in rows if float(r["c"]) > 0.99]
-check(bool(opened) and min(opened) < 0, "blood flows into the domain at the inlet once the valve is open (Q_inlet < 0)")
+opened = [float(r["Q_inlet"]) for r in rows if float(r["c"]) > 0]
+check(bool(opened) and max(opened) < 0,
+      "blood flows into the domain at the inlet at every step once the valve has started to open (Q_inlet < 0)")
 
 # postprocessing: finite, positive WSS at every processed step, the report and its plots
 wss = list(csv.DictReader(open(os.path.join(run, "post/wss.csv"))))
