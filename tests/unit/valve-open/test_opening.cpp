@@ -31,12 +31,7 @@ struct PlacedRoot {
     const std::string lm = write_temp_text(make_landmarks(shape, {}, 0.5e-3, 9, nullptr).dump(), "open-lm.json");
     tpl = read_template(write_temp(make_test_valve({}), "open-template.vtp"), "", true);
     placement = place_valve(tpl, *lumen, read_landmarks(lm, ""), {}, "root", lm);
-    vtkDataArray* g = tpl.surface->GetPointData()->GetArray("OpenDisplacement");
-    for (vtkIdType i = 0; i < g->GetNumberOfTuples(); ++i) {
-      Vec3 d;
-      g->GetTuple(i, d.data());
-      carried.push_back(placement.transform.linear(d));
-    }
+    carried = carried_open_displacement(tpl, placement);
   }
   vtkSmartPointer<vtkPolyData> open_surface(const Opening& o) const {
     auto open = vtkSmartPointer<vtkPolyData>::New();

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 #include <vtkCellArray.h>
+#include <vtkDataArray.h>
 #include <vtkCellData.h>
 #include <vtkDoubleArray.h>
 #include <vtkFieldData.h>
@@ -274,6 +275,17 @@ vtkSmartPointer<vtkPolyData> cap_synthetic_artery(const std::string& open_path, 
   set_cell_tags(surface, tags);
   scale_to_metres(surface, 1e-3);
   return surface;
+}
+
+Points carried_open_displacement(const ValveTemplate& tpl, const Placement& placement) {
+  Points carried;
+  vtkDataArray* g = tpl.surface->GetPointData()->GetArray("OpenDisplacement");
+  for (vtkIdType i = 0; i < g->GetNumberOfTuples(); ++i) {
+    Vec3 d;
+    g->GetTuple(i, d.data());
+    carried.push_back(placement.transform.linear(d));
+  }
+  return carried;
 }
 
 }  // namespace pulmo::valve::synthetic

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <vtkSmartPointer.h>
 
+#include "preprocess/valve-place/placement.hpp"
 #include "preprocess/valve-place/registration.hpp"
 
 class vtkPolyData;
@@ -68,4 +69,8 @@ namespace pulmo::valve::synthetic {
 // truth.json (inlet 2, outlets 3, 4, ...). Test-only stand-in for pulmo-surface.
 vtkSmartPointer<vtkPolyData> cap_synthetic_artery(const std::string& open_path, const nlohmann::json& truth);
 nlohmann::json read_json(const std::string& path);
+
+// The template's OpenDisplacement field carried into the patient by the placement's
+// rotation (what pulmo-valve-place hands to the opening step), one vector per valve point.
+Points carried_open_displacement(const ValveTemplate& tpl, const Placement& placement);
 }  // namespace pulmo::valve::synthetic

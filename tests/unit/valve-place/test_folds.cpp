@@ -100,12 +100,7 @@ struct PlacedRoot {
     const std::string lm = write_temp_text(make_landmarks(shape, {}, 0.5e-3, 5, nullptr).dump(), "fold-lm.json");
     tpl = read_template(write_temp(make_test_valve({}), "fold-template.vtp"), "", true);
     placement = place_valve(tpl, *lumen, read_landmarks(lm, ""), {}, "root", lm);
-    vtkDataArray* g = tpl.surface->GetPointData()->GetArray("OpenDisplacement");
-    for (vtkIdType i = 0; i < g->GetNumberOfTuples(); ++i) {
-      Vec3 d;
-      g->GetTuple(i, d.data());
-      carried.push_back(placement.transform.linear(d));
-    }
+    carried = carried_open_displacement(tpl, placement);
   }
   // An interior leaflet point (neither attachment nor free edge) and one of its neighbours.
   std::pair<int, int> interior_pair() const {

@@ -273,6 +273,29 @@ def fit_force(mon, shape, bc, k_prior):
     return k
 
 
+
+def evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall):
+    """One 3D evaluation, recorded in cal["evaluations"] (a run folder with summary.json is
+    reused; a new run counts against --max-3d). Returns None once that budget is spent, else
+    (evaluation, opening event, closing event); the force model cal["k"] is refitted to it."""
+    folder = os.path.join(args.out, tag_of(p, eta, consts["dt"]))
+    if not os.path.exists(os.path.join(folder, "summary.json")):
+        if budget["new_runs"] >= args.max_3d:
+            return None
+        budget["new_runs"] += 1
+    res = run_3d(args, p, eta, consts)
+    if res is None:
+        ev = {"folder": folder, "params": p, "eta": eta, "failed": True}
+        cal["evaluations"].append(ev)
+        return ev, None, None
+    folder, mon = res
+    evs = events(mon["t"], mon["c"])
+    pen, o, c = score(evs, targets, rise, fall)
+    cal["k"] = fit_force(mon, shape, bc, cal["k"])
+    ev = {"folder": folder, "params": p, "eta": eta, "penalty": pen, "events": evs, "k_fit": cal["k"]}
+    cal["evaluations"].append(ev)
+    return ev, o, c
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--run", required=True, help="case run folder with hex.vtu, valve.vtp, circulation/bc.csv")
@@ -320,14 +343,14 @@ def main():
           % (args.run, shape.h0_bound, h0, rise, fall), flush=True)
     cal_path = os.path.join(args.out, "calibration.json")
     cal = json.load(open(cal_path)) if os.path.exists(cal_path) else {"evaluations": []}
-    k = cal.get("k", [0.5, 0.5, 0.5, 0.5])
+    cal.setdefault("k", [0.5, 0.5, 0.5, 0.5])
     grid = {"beta": [0, 5, 10, 20, 40, 80], "gamma": geometric(0.005, 2.0, 17), "s": geometric(0.25, 64, 9)}
     base = None
     if args.from_json:
         base = json.load(open(args.from_json))["chosen"]
         grid = {"beta": [base["beta"]], "gamma": geometric(0.005, 5.0, 41), "s": [base["s"]]}
     etas = [float(x) for x in args.eta.split(",")] if base is None else [base["eta"]]
-    new_runs = 0
+    budget = {"new_runs": 0}
     chosen = None
     rounds = cal.setdefault("proxy_rounds", [])
     for item in filter(None, args.try_list.split(";")):
@@ -336,27 +359,18 @@ def main():
         folder = os.path.join(args.out, tag_of(p, eta, consts["dt"]))
         if any(e["folder"] == folder for e in cal["evaluations"]):
             continue
-        if not os.path.exists(os.path.join(folder, "summary.json")):
-            if new_runs >= args.max_3d:
-                continue
-            new_runs += 1
-        res = run_3d(args, p, eta, consts)
-        if res is None:
-            cal["evaluations"].append({"folder": folder, "params": p, "eta": eta, "failed": True})
+        done = evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall)
+        if done is None or done[0].get("failed"):
             continue
-        folder, mon = res
-        evs = events(mon["t"], mon["c"])
-        pen, _, _ = score(evs, targets, rise, fall)
-        k = fit_force(mon, shape, bc, k)
-        cal["k"] = k
-        cal["evaluations"].append({"folder": folder, "params": p, "eta": eta, "penalty": pen, "events": evs,
-                                   "k_fit": k, "source": "--try"})
-        print("calibrate-valve: 3D (--try) penalty %.1f, events %s" % (pen, evs), flush=True)
+        done[0]["source"] = "--try"
+        print("calibrate-valve: 3D (--try) penalty %.1f, events %s" % (done[0]["penalty"], done[0]["events"]),
+              flush=True)
     json.dump(cal, open(cal_path, "w"), indent=1)
     best_tried = min((e for e in cal["evaluations"] if not e.get("failed")), key=lambda e: e["penalty"], default=None)
     if best_tried is not None and best_tried["penalty"] < 10:
         chosen = best_tried
     while chosen is None:
+        k = cal["k"]
         ranked = proxy_search(shape, bc, consts, targets, h0, k, grid)
         rounds.append({"k": k, "best": ranked[:5]})
         json.dump(rounds, open(os.path.join(args.out, "proxy.json"), "w"), indent=1)
@@ -370,25 +384,17 @@ def main():
         eta = next((e for e in etas if os.path.join(args.out, tag_of(p, e, consts["dt"])) not in done), None)
         if eta is None:
             break
-        folder = os.path.join(args.out, tag_of(p, eta, consts["dt"]))
-        if not os.path.exists(os.path.join(folder, "summary.json")):
-            if new_runs >= args.max_3d:
-                break
-            new_runs += 1
-        res = run_3d(args, p, eta, consts)
-        if res is None:
-            cal["evaluations"].append({"folder": folder, "params": p, "eta": eta, "failed": True})
-            json.dump(cal, open(cal_path, "w"), indent=1)
-            continue
-        folder, mon = res
-        evs = events(mon["t"], mon["c"])
-        pen, o, c = score(evs, targets, rise, fall)
-        k = fit_force(mon, shape, bc, k)
-        cal["k"] = k
-        ev = {"folder": folder, "params": p, "eta": eta, "penalty": pen, "events": evs, "k_fit": k}
-        cal["evaluations"].append(ev)
+        done = evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall)
+        if done is None:
+            break
         json.dump(cal, open(cal_path, "w"), indent=1)
-        print("calibrate-valve: 3D: penalty %.1f, events %s; refit k %s" % (pen, evs, ["%.3f" % x for x in k]), flush=True)
+        ev, o, c = done
+        if ev.get("failed"):
+            continue
+        pen = ev["penalty"]
+        print("calibrate-valve: 3D: penalty %.1f, events %s; refit k %s" % (pen, ev["events"],
+                                                                       ["%.3f" % x for x in cal["k"]]),
+              flush=True)
         if pen < 1e3 and all(x is not None and x["duration"] is not None for x in (o, c)) and \
                 targets[0][0] <= 1e3 * o["duration"] <= targets[0][1] and \
                 targets[1][0] <= 1e3 * c["duration"] <= targets[1][1] and (fall is None or c["start"] >= fall):
