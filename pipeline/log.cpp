@@ -43,7 +43,7 @@ void write(Level at_least, const std::string& line) {
 
 void write_error(const std::string& line) {
   if (g_file && is_root()) *g_file << line << '\n' << std::flush;
-  std::cerr << line << '\n' << std::flush;
+  std::cerr << line + '\n' << std::flush;  // one write: lines of several ranks do not interleave
 }
 
 Progress::Progress(std::string what, long total, double interval_s)

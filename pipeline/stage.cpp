@@ -2,7 +2,9 @@
 
 #include <mpi.h>
 
+#include <chrono>
 #include <iostream>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -22,7 +24,11 @@ Stage::Stage(StageInfo info) : info_(std::move(info)), app_(std::make_unique<CLI
   app_->add_flag("--version", show_version_, "print the version and commit and exit");
   app_->add_flag("--print-parameters", print_parameters_,
                  "print a complete, commented default parameter file and exit");
-  app_->add_option("--prm", prm_file_, "parameter file (.prm) to read")->type_name("FILE");
+  // Repeatable so that a case file can override only what it sets over the defaults file
+  // (pipeline/stages.mk passes data/defaults/<stage>.<res>.prm, then the case's own file).
+  app_->add_option("--prm", prm_files_, "parameter file (.prm) to read; repeat it to read several, later ones override")
+      ->type_name("FILE")
+      ->take_all();
   app_->add_option("--set", sets_, "override one parameter: subsection/key=value (repeatable)")
       ->type_name("KEY=VALUE")
       ->take_all();
@@ -93,10 +99,10 @@ int Stage::parse(int argc, char** argv) {
                                       info_.purpose, true);
     return exit_success;
   }
-  if (!prm_file_.empty()) {
-    require_readable_file(prm_file_, "parameter file");
-    params_.read_file(prm_file_);
-    extra_inputs_.push_back(prm_file_);
+  for (const auto& file : prm_files_) {
+    require_readable_file(file, "parameter file");
+    params_.read_file(file);
+    extra_inputs_.push_back(file);
   }
   for (const auto& s : sets_) params_.set_assignment(s, "--set " + s);
   for (const auto& [path, doc] : inputs_)
@@ -122,11 +128,15 @@ int Stage::run(int argc, char** argv, const std::function<int()>& body) {
     const char* kind = code == exit_input_error       ? "error"
                        : code == exit_numerical_error ? "numerical failure"
                                                       : "internal error";
-    log::write_error(fmt::format("{}: {}: {}", info_.name, kind, e.what()));
     int initialised = 0, finalised = 0, size = 1;
     MPI_Initialized(&initialised);
     MPI_Finalized(&finalised);
     if (initialised && !finalised) MPI_Comm_size(MPI_COMM_WORLD, &size);
+    // Most input checks fail on every rank at once: rank 0 speaks first and its MPI_Abort
+    // ends the others before their grace period is over, so the user reads one sentence.
+    // An error only another rank saw is still printed, a moment later.
+    if (size > 1 && !log::is_root()) std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    log::write_error(fmt::format("{}: {}: {}", info_.name, kind, e.what()));
     // An error seen by one rank must not leave the others waiting in a collective.
     if (size > 1) MPI_Abort(MPI_COMM_WORLD, code);
   }

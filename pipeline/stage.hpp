@@ -75,7 +75,7 @@ class Stage {
   StageInfo info_;
   Parameters params_;
   std::unique_ptr<CLI::App> app_;
-  std::string prm_file_;
+  std::vector<std::string> prm_files_;
   std::vector<std::string> sets_;
   bool print_parameters_ = false, show_version_ = false, quiet_ = false, verbose_ = false;
   std::vector<std::pair<std::string*, std::string>> inputs_;  // path, doc

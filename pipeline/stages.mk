@@ -6,9 +6,10 @@
 #   make -f pipeline/stages.mk trial|cycle|sweep|calibrate CASE=... RES=...
 #
 # A case folder holds the input surface (artery-open.stl, or SURFACE=... in case.mk),
-# landmarks.json and, optionally, parameter files. Each stage's parameter file is the first
-# that exists of: CASE/<stage>.<RES>.prm, CASE/<stage>.prm, data/defaults/<stage>.<RES>.prm,
-# data/defaults/<stage>.prm. CASE/case.mk may set the variables below (SURFACE,
+# landmarks.json and, optionally, parameter files. A stage reads the defaults' parameter file
+# (data/defaults/<stage>.<RES>.prm, else data/defaults/<stage>.prm), then the case's own
+# (CASE/<stage>.<RES>.prm, else CASE/<stage>.prm), which overrides only what it sets (the
+# calibrated valve of data/cases/patient-*/fsi.<RES>.prm). CASE/case.mk may set the variables below (SURFACE,
 # SURFACE_UNIT, CIRC_PRESET, TEMPLATE, FSI_PRESSURE). Outputs go to runs/<case>/<RES>/.
 # VALVE=full-fsi|instantaneous|... overrides the fsi parameter file's valve/motion.
 
@@ -40,10 +41,11 @@ FSI_PRESSURE :=
 MPIRUN := OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe -np $(NP)
 XVFB := $(shell command -v xvfb-run >/dev/null && [ -z "$$DISPLAY" ] && echo xvfb-run -a)
 
-# prm_of(stage): the parameter file used for a stage (empty if none).
-prm_of = $(firstword $(wildcard $(CASE_DIR)/$(1).$(RES).prm $(CASE_DIR)/$(1).prm \
-           $(TOP)/data/defaults/$(1).$(RES).prm $(TOP)/data/defaults/$(1).prm))
-prm_flag = $(if $(call prm_of,$(1)),--prm $(call prm_of,$(1)))
+# prm_of(stage): the parameter files a stage reads, defaults first, then the case's (either
+# may be absent); prm_flag(stage): them as --prm options, in that order.
+prm_of = $(firstword $(wildcard $(TOP)/data/defaults/$(1).$(RES).prm $(TOP)/data/defaults/$(1).prm)) \
+         $(firstword $(wildcard $(CASE_DIR)/$(1).$(RES).prm $(CASE_DIR)/$(1).prm))
+prm_flag = $(foreach f,$(call prm_of,$(1)),--prm $(f))
 # say(text): a progress line with the wall-clock time, so each stage's duration shows.
 say = @echo "== [$(CASE_NAME)/$(RES) $$(date +%H:%M:%S)] $(1)"
 
@@ -169,9 +171,8 @@ comma := ,
 # The on-off valve of the sweep opens and closes at that run's 0D pressure inversions.
 INVERSION_PY = python3 -c "import json,sys;print(json.load(open(sys.argv[1]))['inversions'][sys.argv[2]])"
 
-# Calibration: the 0D pulmo-thesis preset fitted to its targets (thesis 4.2), and, when
-# pulmo-fsi has the valve ODE, a Full FSI run of the opening phase with the calibrated
-# valve parameters (CASE/fsi-calibrate.prm or data/defaults/fsi-calibrate.prm).
+# Calibration: the 0D pulmo-thesis preset fitted to its targets (thesis 4.2); the valve
+# ODE's parameters are calibrate-valve's, below.
 calibrate: $(abspath $(RUNS))/calibrate/calibration.json
 	@echo "== [calibrate] done: $(abspath $(RUNS))/calibrate/ (pulmo-thesis.prm, calibration.json)"
 $(abspath $(RUNS))/calibrate/calibration.json: $(TOP)/data/circulation/pulmo-thesis.targets.json
@@ -186,5 +187,5 @@ CALIBRATE_FLAGS ?=
 calibrate-valve: $(RUN)/hex.vtu $(RUN)/valve.vtp $(RUN)/circulation/bc.csv
 	$(call say,calibrate-valve: beta, gamma, s, eta of the Full FSI valve (thesis 4.4))
 	python3 $(TOP)/solver/fsi/valve/calibrate/calibrate_valve.py --run $(RUN) --bin $(BIN) \
-	  --prm $(call prm_of,fsi) --pressure "$(pressure_map)" --np $(NP) \
+	  $(call prm_flag,fsi) --pressure "$(pressure_map)" --np $(NP) \
 	  --out $(RUN)/calibrate-valve $(CALIBRATE_FLAGS)

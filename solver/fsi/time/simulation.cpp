@@ -135,6 +135,7 @@ void Simulation::check_valves() {
 #ifdef PULMO_HAVE_FSI_VALVE
   // Full FSI (issue 8): the elastic term must pull towards closure for every c in (0, 1]
   // (model-notes section 4); refuse parameters that would push the valve open instead.
+  if (motion_->needs_integrals()) valve::check_damping_step(prm_.get_real("valve/valve damping"), dt_);
   if (motion_->needs_integrals())
     for (const auto& file : valve_files_) {
       const auto shape = valve::tabulate_valve_shape(valve::read_valve_surface(file, true), 10);

@@ -22,6 +22,16 @@ struct Derivative {
 
 }  // namespace
 
+void check_damping_step(double valve_damping, double dt) {
+  if (valve_damping * dt <= rk4_real_stability_limit) return;
+  throw InputError(fmt::format(
+      "'valve/valve damping' = {} 1/s with 'time/time step' = {} s gives beta dt = {:.3g}, beyond the "
+      "stability limit {:.4f} of the valve ODE's explicit RK4 step: lower the damping below {:.4g} 1/s or the "
+      "time step below {:.3g} s",
+      valve_damping, dt, valve_damping * dt, rk4_real_stability_limit, rk4_real_stability_limit / dt,
+      rk4_real_stability_limit / valve_damping));
+}
+
 ValveState advance_valve_rk4(const ValveState& state, double t, double dt,
                              const ValveOdeParameters& p, const ValveForcing& forcing) {
   if (!(dt > 0)) throw InternalError(fmt::format("advance_valve_rk4: time step {} is not positive", dt));

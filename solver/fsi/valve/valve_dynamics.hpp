@@ -38,6 +38,13 @@ using ValveForcing = std::function<double(double c, double dc_dt, double t)>;
 ValveState advance_valve_rk4(const ValveState& state, double t, double dt,
                              const ValveOdeParameters& p, const ValveForcing& forcing);
 
+// The damped mode c' ~ exp(-beta t) is stable under one explicit RK4 step only while
+// beta dt <= 2.7853 (the real-axis limit of RK4's stability polynomial); beyond it c'
+// grows by a factor |R(-beta dt)| > 1 every step whatever the fluid does.
+constexpr double rk4_real_stability_limit = 2.785293563405;
+// Refuses (InputError naming both parameters) a valve damping whose RK4 step is unstable.
+void check_damping_step(double valve_damping, double dt);
+
 // ---------------------------------------------------------------------------------------
 // Added by fsi-valve: the integrals of eq. 2.9 over the quadrature points of the band
 // (thesis eqs. 2.13, 2.14), as pure functions. Not collective: each rank accumulates its

@@ -5,7 +5,7 @@
 # back to back. Target: ratio <= 1.15.
 #   bench.sh BUILD_DIR WORK_DIR   -> Markdown on stdout, WORK_DIR/bench.json
 # Inputs: PULMO_VALVE_INPUTS/<case>/demo (default SOURCE/runs/patient-a/demo, made by make demo)
-# and the case's calibrated data/cases/<case>/fsi.demo.prm, else data/defaults/fsi.demo.prm;
+# and data/defaults/fsi.demo.prm with the case's calibrated data/cases/<case>/fsi.demo.prm over it;
 # BENCH_T0, BENCH_STEPS (default 0.19, 12: the opening, where the valve moves every step),
 # FSI_RANKS (default 2).
 set -euo pipefail
@@ -13,8 +13,11 @@ build=$(cd "$1" && pwd) work=$2
 src=$(cd "$(dirname "$0")/../../.." && pwd)
 case=${BENCH_CASE:-patient-a}
 inputs="${PULMO_VALVE_INPUTS:-$src/runs}/$case/demo"
-prm="$src/data/cases/$case/fsi.demo.prm"  # the case's calibrated parameters, else the defaults
-[ -e "$prm" ] || prm="$src/data/defaults/fsi.demo.prm"
+# the stage graph's parameter files (pipeline/stages.mk): the defaults, then the case's
+# calibrated valve over them
+prm="$src/data/defaults/fsi.demo.prm"
+prm_args=(--prm "$prm")
+[ -e "$src/data/cases/$case/fsi.demo.prm" ] && prm_args+=(--prm "$src/data/cases/$case/fsi.demo.prm")
 for f in "$inputs/hex.vtu" "$inputs/valve.vtp" "$prm" "$build/bin/pulmo-fsi"; do
   [ -e "$f" ] || { echo "## fsi-valve bench: skipped ($f missing; \`make demo\` makes the inputs)"; exit 0; }
 done
@@ -28,7 +31,7 @@ fsi() {
   local out=$1; shift
   rm -rf "$out"
   mpirun --oversubscribe -np "${FSI_RANKS:-2}" "$build/bin/pulmo-fsi" --mesh "$inputs/hex.vtu" --valve "$inputs/valve.vtp" \
-    --bc "$inputs/circulation/bc.csv" --prm "$prm" --set "boundary conditions/pressure=$pressure" \
+    --bc "$inputs/circulation/bc.csv" "${prm_args[@]}" --set "boundary conditions/pressure=$pressure" \
     --set "time/start time=$t0" --set "time/end time=$t1" --set output/every=1000000 --set output/progress=false \
     --set "valve/initial opening=${INITIAL_C:-0}" "$@" -o "$out" > "$out.log" 2>&1
 }

@@ -159,6 +159,31 @@ TEST(ValveRk4, BoundsStickAndRelease) {
   EXPECT_LE(seen_max, 1.0);
 }
 
+// c'' + beta c' = 0 from c' = 1: the velocity decays under RK4 just inside the stability
+// limit and grows just outside it, and check_damping_step draws the line at that limit.
+TEST(ValveRk4, DampingStabilityLimit) {
+  const double beta = 600;
+  for (double factor : {0.99, 1.01}) {
+    const double dt = factor * rk4_real_stability_limit / beta;
+    ValveState s{0.5, 1e-3};
+    ValveOdeParameters p;
+    p.valve_damping = beta;
+    for (int n = 0; n < 400; ++n) s = advance_valve_rk4(s, n * dt, dt, p, [](double, double, double) { return 0.0; });
+    if (factor < 1)
+      EXPECT_LT(std::abs(s.dc_dt), 1e-3) << "beta dt = " << beta * dt;
+    else
+      EXPECT_GT(std::abs(s.dc_dt), 1e-3) << "beta dt = " << beta * dt;
+  }
+  EXPECT_NO_THROW(check_damping_step(600, 0.004));  // the demo calibration: beta dt = 2.4
+  try {
+    check_damping_step(600, 0.005);
+    ADD_FAILURE() << "beta dt = 3 accepted";
+  } catch (const pulmo::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'valve/valve damping' = 600"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'time/time step' = 0.005"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ValveRk4, NonFiniteForcingIsANumericalError) {
   ValveOdeParameters p;
   EXPECT_THROW(advance_valve_rk4({}, 0, 1e-4, p, [](double, double, double) { return std::nan(""); }),

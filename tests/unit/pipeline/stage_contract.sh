@@ -31,6 +31,19 @@ check defaults-read-back 0 "$stage" --prm "$tmp/defaults.prm" -i "$tmp/in.txt" -
 [ -f "$tmp/out/a.txt.used.prm" ] && [ -f "$tmp/out/a.txt.provenance.json" ] || { echo "FAIL no provenance sidecars"; fail=1; }
 grep -q '"sha256"' "$tmp/out/a.txt.provenance.json" || { echo "FAIL provenance without input hashes"; fail=1; }
 check used-prm-read-back 0 "$stage" --prm "$tmp/out/a.txt.used.prm" -i "$tmp/in.txt" -o "$tmp/out/b.txt"
+# --prm repeated: a case file over the defaults overrides only what it sets (pipeline/stages.mk)
+printf 'subsection physics\n  set density = 1200\nend\n' > "$tmp/case.prm"
+check two-prm-files 0 "$stage" --prm "$tmp/defaults.prm" --prm "$tmp/case.prm" --set time/steps=7 \
+  -i "$tmp/in.txt" -o "$tmp/out/c.txt"
+grep -q "1200" "$tmp/out/c.txt" || { echo "FAIL two-prm-files: the second file's density is not used: $(cat "$tmp/out/c.txt")"; fail=1; }
+grep -q "set steps = 7" "$tmp/out/c.txt.used.prm" && grep -q "set mode = full-fsi" "$tmp/out/c.txt.used.prm" ||
+  { echo "FAIL two-prm-files: used.prm lost a value"; fail=1; }
+check two-prm-files-reversed 0 "$stage" --prm "$tmp/case.prm" --prm "$tmp/defaults.prm" -i "$tmp/in.txt" -o "$tmp/out/d.txt"
+grep -q "1060" "$tmp/out/d.txt" || { echo "FAIL two-prm-files-reversed: the last file does not win: $(cat "$tmp/out/d.txt")"; fail=1; }
+printf 'subsection physics\n  set densty = 1200\nend\n' > "$tmp/case-typo.prm"
+check second-prm-typo 1 "$stage" --prm "$tmp/defaults.prm" --prm "$tmp/case-typo.prm" -i "$tmp/in.txt" -o "$tmp/out/x.txt"
+one_line second-prm-typo "case-typo.prm:2: unknown parameter 'physics/densty'"
+rm -f "$tmp"/out/c.txt* "$tmp"/out/d.txt*
 rm -f "$tmp"/out/*
 
 printf 'subsection physics\n  set densty = 1000\nend\n' > "$tmp/typo.prm"

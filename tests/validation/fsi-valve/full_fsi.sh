@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Scenario Full FSI validation (issue 8, thesis 4.4): pulmo-fsi with valve/motion = full-fsi
-# and the calibrated valve parameters (data/cases/<case>/fsi.<res>.prm, else data/defaults/), pulmo-thesis
+# and the calibrated valve parameters (data/cases/<case>/fsi.<res>.prm over data/defaults/), pulmo-thesis
 # boundary pressures, systole and early diastole, on the demo-resolution inputs of the case
 # (hex.vtu, valve.vtp, circulation/bc.csv as `make patient` makes them), then
 # full_fsi_checks.py: closed until the jump builds up, one opening and one closing, opening
@@ -9,38 +9,45 @@
 # calibrated eta, eta = 0) as a PNG.
 # Usage: full_fsi.sh BUILD_DIR CASE [RES]
 # Environment: PULMO_VALVE_INPUTS (folder holding <case>/<res>/, default SOURCE/runs),
-# FSI_RANKS (default 2), FULL_FSI_RUNS="calibrated half-dt eta1 eta0" (the runs to make;
+# FSI_RANKS (default 2), FULL_FSI_RUNS="calibrated half-dt eta1 eta0 eta0.1" (the runs to make;
 # a run folder with a summary.json is reused, so an interrupted validation resumes),
-# FULL_FSI_T1 (end time, default 0.52 s: past the closing). The case file keeps
-# valve/motion = instantaneous for `make patient`; this script sets full-fsi.
+# FULL_FSI_T1 (end time, default 0.52 s: past the closing). This script sets
+# valve/motion = full-fsi whatever the parameter files say.
 # Exit 77 (skipped) when the inputs or pulmo-fsi are missing.
 set -euo pipefail
 build=$(cd "$1" && pwd) case=$2 res=${3:-demo}
 src=$(cd "$(dirname "$0")/../../.." && pwd)
 inputs="${PULMO_VALVE_INPUTS:-$src/runs}/$case/$res"
-# the stage graph's lookup (pipeline/stages.mk): the case's own file, else the defaults
-prm="$src/data/cases/$case/fsi.$res.prm"
-[ -e "$prm" ] || prm="$src/data/defaults/fsi.$res.prm"
+# the stage graph's lookup (pipeline/stages.mk): the defaults, then the case's own file
+prms=("$src/data/defaults/fsi.$res.prm")
+[ -e "$src/data/cases/$case/fsi.$res.prm" ] && prms+=("$src/data/cases/$case/fsi.$res.prm")
+prm_args=()
+for f in "${prms[@]}"; do prm_args+=(--prm "$f"); done
+# prm_value KEY WORDS...: the value a 'set KEY = v' line gives, the last file's winning
+prm_value() { awk -v k="$*" '$1=="set" {line=$0; sub(/^[ \t]*set[ \t]+/, "", line); split(line, kv, / = /); if (kv[1]==k) v=kv[2]} END {print v}' "${prms[@]}"; }
 exe="$build/bin/pulmo-fsi"
-for f in "$inputs/hex.vtu" "$inputs/valve.vtp" "$inputs/circulation/bc.csv" "$prm" "$exe"; do
+for f in "$inputs/hex.vtu" "$inputs/valve.vtp" "$inputs/circulation/bc.csv" "${prms[@]}" "$exe"; do
   [ -e "$f" ] || { echo "full_fsi: $f is missing (make patient CASE=data/cases/$case RES=$res; skipped)"; exit 77; }
 done
 work="$build/tests/fsi-valve-validation/$case"
 mkdir -p "$work"
 pressure=$(python3 -c "import json,sys;c=json.load(open(sys.argv[1]))['caps'];print('; '.join(x['name']+(': p_in' if x['tag']==2 else ': p_out') for x in c))" "$inputs/surface.quality.json")
-dt=$(awk '$1=="set" && $2=="time" && $3=="step" {print $5}' "$prm")
+dt=$(prm_value time step)
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 run() {  # run NAME --set ... : one pulmo-fsi run, reused when it finished before
   local name=$1; shift
   local out="$work/$name"
   if [ -f "$out/summary.json" ]; then echo "full_fsi: reusing $out"; return; fi
-  rm -rf "$out"
+  # a run that stopped with an error is not retried (FULL_FSI_RETRY=1 does): its message stays
+  if [ -f "$out.failed" ] && [ -z "${FULL_FSI_RETRY:-}" ]; then echo "full_fsi: $case $name failed before: $(cat "$out.failed")"; return; fi
+  rm -rf "$out" "$out.failed"
   echo "full_fsi: $case $name ($(date +%H:%M:%S))"
   mpirun --oversubscribe -np "${FSI_RANKS:-2}" "$exe" --mesh "$inputs/hex.vtu" --valve "$inputs/valve.vtp" \
-    --bc "$inputs/circulation/bc.csv" --prm "$prm" --set "boundary conditions/pressure=$pressure" \
+    --bc "$inputs/circulation/bc.csv" "${prm_args[@]}" --set "boundary conditions/pressure=$pressure" \
     --set output/progress=false --set output/every=1000000 --set valve/motion=full-fsi \
     --set "time/end time=${FULL_FSI_T1:-0.52}" "$@" -o "$out" > "$work/$name.log" 2>&1 \
-    || { echo "full_fsi: $case $name failed:"; tail -5 "$work/$name.log"; }
+    || { grep -m1 -E "pulmo-fsi: (error|numerical failure|internal error)" "$work/$name.log" > "$out.failed" || echo "stopped without a message, see $work/$name.log" > "$out.failed"
+         echo "full_fsi: $case $name failed: $(cat "$out.failed")"; }
 }
 # A run whose valve is still closing at its end time is continued from its checkpoint into
 # NAME-cont (FULL_FSI_T2, default 0.64 s); the checks join the two monitors.
@@ -58,12 +65,13 @@ cont() {  # cont NAME --set ... : continue NAME to FULL_FSI_T2
   [ -f "$work/$name/summary.json" ] && still_moving "$work/$name" || return 0
   FULL_FSI_T1=${FULL_FSI_T2:-0.64} run "$name-cont" "$@" --restart "$work/$name"
 }
-cal_eta=$(awk '$1=="set" && $2=="velocity" && $3=="fraction" {print $5}' "$prm")
-for r in ${FULL_FSI_RUNS:-calibrated half-dt eta1 eta0}; do
+cal_eta=$(prm_value velocity fraction)
+for r in ${FULL_FSI_RUNS:-calibrated half-dt eta1 eta0 eta0.1}; do
   case $r in
     calibrated) run calibrated; cont calibrated ;;
     half-dt) set -- --set "time/time step=$(python3 -c "print($dt/2)")"; run half-dt "$@"; cont half-dt "$@" ;;
     eta1) run eta1 --set "valve/velocity fraction=1"; cont eta1 --set "valve/velocity fraction=1" ;;
+    eta0.1) run eta0.1 --set "valve/velocity fraction=0.1" ;;  # thesis 4.4.1's choice, for the plot
     eta0)
       if [ "$cal_eta" = 0 ] && [ -f "$work/calibrated/summary.json" ] && [ ! -L "$work/calibrated" ]; then
         ln -sfn calibrated "$work/eta0"  # the same run
@@ -82,5 +90,11 @@ args=(--bc "$inputs/circulation/bc.csv" --case "$case" --calibrated "$work/calib
 [ -f "$work/half-dt/summary.json" ] && args+=(--half-dt "$work/half-dt")
 [ -f "$work/eta1/summary.json" ] && args+=(--eta1 "$work/eta1")
 [ -f "$work/eta0/summary.json" ] && args+=(--eta0 "$work/eta0")
+# eta = 0.1 is drawn as far as it got (its GMRES may break down as the valve chatters)
+if [ -f "$work/eta0.1/monitor.csv" ] && [ "$cal_eta" != 0.1 ]; then
+  label="eta = 0.1 (thesis, Patient 2)"
+  [ -f "$work/eta0.1/summary.json" ] || label="$label, stopped at t = $(tail -1 "$work/eta0.1/monitor.csv" | cut -d, -f1 | xargs printf "%.3f") s"
+  args+=(--extra "$label=$work/eta0.1")
+fi
 [ -n "${FULL_FSI_EXTRA:-}" ] && args+=(--extra "$FULL_FSI_EXTRA")
 python3 "$src/tests/validation/fsi-valve/full_fsi_checks.py" "${args[@]}"

@@ -193,7 +193,7 @@ def main():
     elif args.eta0:  # the calibrated eta is 0: one curve
         runs["calibrated"] = ("eta = 0 (quasi-static, calibrated)", args.calibrated)
     for i, item in enumerate(args.extra):
-        label, folder = item.split("=", 1)
+        label, folder = item.rsplit("=", 1)  # a label may hold "=" itself ("eta = 0.1")
         runs["extra%d" % i] = (label, folder)
     png = os.path.join(os.path.abspath(args.out), "eta-comparison-%s.png" % args.case)
     plot(args.case, runs, bc, png)

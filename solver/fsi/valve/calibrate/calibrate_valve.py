@@ -185,6 +185,27 @@ def score(evs, targets, rise, fall):
     return pen, opening, closing
 
 
+def failed_checks(evs, targets, rise, fall):
+    """How many of the issue's checks a c(t) fails: opens once and closes once, opening and
+    closing durations in their intervals, opening after the jump turns positive, closing
+    after it inverts. The choice among 3D runs ranks by this first, then by the penalty."""
+    (o_lo, o_hi), (c_lo, c_hi) = targets
+    openings = [e for e in evs if e["kind"] == "opening"]
+    closings = [e for e in evs if e["kind"] == "closing"]
+    o = openings[0] if openings else None
+    c = closings[0] if closings else None
+    ok = [len(openings) == 1 and len(closings) == 1 and all(e["duration"] is not None for e in evs),
+          o is not None and o["duration"] is not None and o_lo <= 1e3 * o["duration"] <= o_hi,
+          c is not None and c["duration"] is not None and c_lo <= 1e3 * c["duration"] <= c_hi,
+          o is not None and (rise is None or o["start"] >= rise - 1e-9),
+          c is not None and fall is not None and c["start"] >= fall - 1e-9]
+    return sum(1 for x in ok if not x)
+
+
+def rank_key(ev, targets, rise, fall):
+    return (failed_checks(ev["events"], targets, rise, fall), ev["penalty"])
+
+
 def geometric(lo, hi, n):
     return [lo * (hi / lo) ** (i / (n - 1)) for i in range(n)]
 
@@ -231,7 +252,8 @@ def run_3d(args, p, eta, consts):
             cmd = ["mpirun", "--oversubscribe", "-np", str(args.np)]
         cmd += [os.path.join(args.bin, "pulmo-fsi"), "--mesh", os.path.join(args.run, "hex.vtu"),
                 "--valve", os.path.join(args.run, "valve.vtp"), "--bc", os.path.join(args.run, "circulation", "bc.csv"),
-                "--prm", args.prm, "--set", "boundary conditions/pressure=" + args.pressure,
+                ] + [a for f in args.prm for a in ("--prm", f)] + [
+                "--set", "boundary conditions/pressure=" + args.pressure,
                 "--set", "time/start time=%.6g" % consts["t0"], "--set", "time/end time=%.6g" % consts["t1"],
                 "--set", "time/time step=%.6g" % consts["dt"], "--set", "output/every=1000000",
                 "--set", "output/progress=false"]
@@ -292,7 +314,8 @@ def evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fal
     evs = events(mon["t"], mon["c"])
     pen, o, c = score(evs, targets, rise, fall)
     cal["k"] = fit_force(mon, shape, bc, cal["k"])
-    ev = {"folder": folder, "params": p, "eta": eta, "penalty": pen, "events": evs, "k_fit": cal["k"]}
+    ev = {"folder": folder, "params": p, "eta": eta, "penalty": pen, "events": evs, "k_fit": cal["k"],
+          "checks_failed": failed_checks(evs, targets, rise, fall)}
     cal["evaluations"].append(ev)
     return ev, o, c
 
@@ -300,7 +323,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--run", required=True, help="case run folder with hex.vtu, valve.vtp, circulation/bc.csv")
     ap.add_argument("--bin", required=True, help="build bin folder (pulmo-fsi, fsi-valve-shape)")
-    ap.add_argument("--prm", required=True, help="base pulmo-fsi parameter file of the resolution")
+    ap.add_argument("--prm", required=True, action="append",
+                    help="pulmo-fsi parameter file of the resolution; repeat it for a case file over the defaults")
     ap.add_argument("--pressure", required=True, help="'boundary conditions/pressure' mapping")
     ap.add_argument("--out", required=True)
     ap.add_argument("--np", type=int, default=1)
@@ -331,9 +355,8 @@ def main():
     bc = read_csv(os.path.join(args.run, "circulation", "bc.csv"))
     rise, fall = inversions(bc)
     consts = {"t0": args.t0, "t1": args.t1, "dt": args.dt, "eps": 2.5e-3, "rho": 1060.0}
-    with open(args.prm) as f:
-        for line in f:
-            w = line.split()
+    for name in args.prm:  # in order: a later file overrides
+        for w in (line.split() for line in open(name)):
             if len(w) >= 4 and w[0] == "set" and " ".join(w[1:3]) == "half thickness":
                 consts["eps"] = float(w[-1])
             if len(w) >= 4 and w[0] == "set" and w[1] == "density":
@@ -366,8 +389,9 @@ def main():
         print("calibrate-valve: 3D (--try) penalty %.1f, events %s" % (done[0]["penalty"], done[0]["events"]),
               flush=True)
     json.dump(cal, open(cal_path, "w"), indent=1)
-    best_tried = min((e for e in cal["evaluations"] if not e.get("failed")), key=lambda e: e["penalty"], default=None)
-    if best_tried is not None and best_tried["penalty"] < 10:
+    best_tried = min((e for e in cal["evaluations"] if not e.get("failed")),
+                     key=lambda e: rank_key(e, targets, rise, fall), default=None)
+    if best_tried is not None and failed_checks(best_tried["events"], targets, rise, fall) == 0:
         chosen = best_tried
     while chosen is None:
         k = cal["k"]
@@ -388,28 +412,27 @@ def main():
         if done is None:
             break
         json.dump(cal, open(cal_path, "w"), indent=1)
-        ev, o, c = done
+        ev = done[0]
         if ev.get("failed"):
             continue
         pen = ev["penalty"]
         print("calibrate-valve: 3D: penalty %.1f, events %s; refit k %s" % (pen, ev["events"],
                                                                        ["%.3f" % x for x in cal["k"]]),
               flush=True)
-        if pen < 1e3 and all(x is not None and x["duration"] is not None for x in (o, c)) and \
-                targets[0][0] <= 1e3 * o["duration"] <= targets[0][1] and \
-                targets[1][0] <= 1e3 * c["duration"] <= targets[1][1] and (fall is None or c["start"] >= fall):
+        if ev["checks_failed"] == 0:
             chosen = ev
             break
     good = [e for e in cal["evaluations"] if not e.get("failed")]
     if chosen is None and good:
-        chosen = min(good, key=lambda e: e["penalty"])
+        chosen = min(good, key=lambda e: rank_key(e, targets, rise, fall))
         print("calibrate-valve: no 3D evaluation met every target; the best one is kept", flush=True)
     if chosen is None:
         print("calibrate-valve: no 3D evaluation succeeded", file=sys.stderr)
         return 3
     p = chosen["params"]
+    failed = failed_checks(chosen["events"], targets, rise, fall)
     cal["chosen"] = dict(p, eta=chosen["eta"], folder=chosen["folder"], penalty=chosen["penalty"],
-                         meets_targets=chosen["penalty"] < 10)
+                         checks_failed=failed, meets_targets=failed == 0)
     cal["targets_ms"] = {"opening": list(targets[0]), "closing": list(targets[1])}
     cal["pressure_inversions_s"] = [rise, fall]
     json.dump(cal, open(cal_path, "w"), indent=1)
