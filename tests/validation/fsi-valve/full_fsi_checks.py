@@ -209,6 +209,10 @@ def main():
     if "half_dt_shift_ms" in results:
         print("full-fsi %s: halving dt moves the events by %s ms" % (args.case, results["half_dt_shift_ms"]))
     print("full-fsi %s: plot %s" % (args.case, png))
+    failed = [k for k, v in cal["checks"].items() if not v]
+    if results.get("half_dt_ok") is False:
+        failed.append("half_dt_shift_below_5_ms")
+    print("full-fsi %s: %s" % (args.case, "PASS" if ok else "FAIL: " + ", ".join(failed)))
     return 0 if ok else 1
 
 
