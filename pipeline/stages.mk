@@ -46,11 +46,15 @@ XVFB := $(shell command -v xvfb-run >/dev/null && [ -z "$$DISPLAY" ] && echo xvf
 prm_of = $(firstword $(wildcard $(TOP)/data/defaults/$(1).$(RES).prm $(TOP)/data/defaults/$(1).prm)) \
          $(firstword $(wildcard $(CASE_DIR)/$(1).$(RES).prm $(CASE_DIR)/$(1).prm))
 prm_flag = $(foreach f,$(call prm_of,$(1)),--prm $(f))
+# print-prm STAGE=fsi: those files, for scripts that run a stage outside the graph (the
+# Full FSI validation, the fsi-valve bench), so that the lookup lives here only.
+print-prm:
+	@echo $(call prm_of,$(STAGE))
 # say(text): a progress line with the wall-clock time, so each stage's duration shows.
 say = @echo "== [$(CASE_NAME)/$(RES) $$(date +%H:%M:%S)] $(1)"
 
 .PHONY: patient circulation surface tetmesh tet2hex valve-place valve-open fsi post \
-        trial cycle sweep calibrate calibrate-valve
+        trial cycle sweep calibrate calibrate-valve print-prm
 patient: $(RUN)/post/report.html
 	@echo "== [$(CASE_NAME)/$(RES)] done: report in $(RUN)/post/report.html"
 circulation: $(RUN)/circulation/bc.csv

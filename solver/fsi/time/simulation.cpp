@@ -133,10 +133,11 @@ void Simulation::check_valves() {
     }
   }
 #ifdef PULMO_HAVE_FSI_VALVE
-  // Full FSI (issue 8): the elastic term must pull towards closure for every c in (0, 1]
-  // (model-notes section 4); refuse parameters that would push the valve open instead.
-  if (motion_->needs_integrals()) valve::check_damping_step(prm_.get_real("valve/valve damping"), dt_);
-  if (motion_->needs_integrals())
+  // Full FSI (issue 8): the valve damping must keep the explicit RK4 step stable, and the
+  // elastic term must pull towards closure for every c in (0, 1] (model-notes section 4);
+  // refuse parameters that would push the valve open instead.
+  if (motion_->needs_integrals()) {
+    valve::check_damping_step(prm_.get_real("valve/valve damping"), dt_);
     for (const auto& file : valve_files_) {
       const auto shape = valve::tabulate_valve_shape(valve::read_valve_surface(file, true), 10);
       const double gamma = prm_.get_real("valve/elasticity"), h0 = prm_.get_real("valve/initial curvature term");
@@ -146,6 +147,7 @@ void Simulation::check_valves() {
                 file, mean, gamma * (shape[0].curvature_change - h0 * shape[0].area),
                 gamma * (shape[0].curvature_change / shape[0].area - h0));
     }
+  }
 #endif
   band_->update(motion_->geometric_opening(valve_.c), true, 0.0);
   const double cells = allreduce(comm_, static_cast<double>(band_->cells_in_band()), MPI_SUM);

@@ -13,11 +13,12 @@ build=$(cd "$1" && pwd) work=$2
 src=$(cd "$(dirname "$0")/../../.." && pwd)
 case=${BENCH_CASE:-patient-a}
 inputs="${PULMO_VALVE_INPUTS:-$src/runs}/$case/demo"
-# the stage graph's parameter files (pipeline/stages.mk): the defaults, then the case's
-# calibrated valve over them
-prm="$src/data/defaults/fsi.demo.prm"
-prm_args=(--prm "$prm")
-[ -e "$src/data/cases/$case/fsi.demo.prm" ] && prm_args+=(--prm "$src/data/cases/$case/fsi.demo.prm")
+# the stage graph's parameter files: the defaults, then the case's calibrated valve over them
+read -r -a prms <<< "$(MAKEFLAGS= make -s --no-print-directory -f "$src/pipeline/stages.mk" print-prm STAGE=fsi \
+  CASE="$src/data/cases/$case" RES=demo)"
+prm_args=()
+for f in "${prms[@]}"; do prm_args+=(--prm "$f"); done
+prm=${prms[0]}  # the defaults' file, which sets the time step
 for f in "$inputs/hex.vtu" "$inputs/valve.vtp" "$prm" "$build/bin/pulmo-fsi"; do
   [ -e "$f" ] || { echo "## fsi-valve bench: skipped ($f missing; \`make demo\` makes the inputs)"; exit 0; }
 done

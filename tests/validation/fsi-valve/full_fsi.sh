@@ -18,9 +18,9 @@ set -euo pipefail
 build=$(cd "$1" && pwd) case=$2 res=${3:-demo}
 src=$(cd "$(dirname "$0")/../../.." && pwd)
 inputs="${PULMO_VALVE_INPUTS:-$src/runs}/$case/$res"
-# the stage graph's lookup (pipeline/stages.mk): the defaults, then the case's own file
-prms=("$src/data/defaults/fsi.$res.prm")
-[ -e "$src/data/cases/$case/fsi.$res.prm" ] && prms+=("$src/data/cases/$case/fsi.$res.prm")
+# the stage graph's parameter files (the defaults, then the case's own file)
+read -r -a prms <<< "$(MAKEFLAGS= make -s --no-print-directory -f "$src/pipeline/stages.mk" print-prm STAGE=fsi \
+  CASE="$src/data/cases/$case" RES="$res")"
 prm_args=()
 for f in "${prms[@]}"; do prm_args+=(--prm "$f"); done
 # prm_value KEY WORDS...: the value a 'set KEY = v' line gives, the last file's winning

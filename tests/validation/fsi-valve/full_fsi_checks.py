@@ -15,7 +15,6 @@ The plot (DIR/eta-comparison-NAME.png): c(t) for eta = 1, the calibrated eta and
 with p_in - p_out on the second axis.
 """
 import argparse
-import csv
 import json
 import os
 import subprocess
@@ -26,7 +25,9 @@ import sys
 # validation judges the runs exactly as the calibration scored them.
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..",
                                 "solver", "fsi", "valve", "calibrate"))
-from calibrate_valve import inversions, read_csv  # noqa: E402
+from calibrate_valve import event_checks, inversions, read_csv  # noqa: E402
+
+TARGETS_MS = ((40, 110), (25, 60))  # opening, closing (thesis 4.4.1 bounds of the issue)
 
 
 def events_of(ts, cs, tol=1e-6):
@@ -76,8 +77,6 @@ def run_data(folder):
 def check_run(name, folder, rise, fall, results):
     summary, mon, prm = run_data(folder)
     ev = summary["valve_events"]
-    openings = [e for e in ev if e["kind"] == "opening"]
-    closings = [e for e in ev if e["kind"] == "closing"]
     r = {"folder": folder, "events": ev, "eta": float(prm.get("velocity fraction", "nan")),
          "dt": float(prm.get("time step", "nan")), "mean_step_s": summary.get("mean_step_s")}
     first_open = next((t for t, c in zip(mon["t"], mon["c"]) if c > 0), None)
@@ -90,24 +89,9 @@ def check_run(name, folder, rise, fall, results):
         if opened and c < 0.95:
             r["c_below_095_s"] = t
             break
-    r["checks"] = {
-        "closed_until_jump_positive": first_open is not None and rise is not None and first_open > rise,
-        "opens_once_closes_once": len(openings) == 1 and len(closings) == 1 and all(e["complete"] for e in ev),
-    }
-    if len(openings) >= 1 and openings[0]["complete"]:
-        d = 1e3 * openings[0]["duration"]
-        r["opening_ms"] = d
-        r["checks"]["opening_40_110_ms"] = 40 <= d <= 110
-    else:
-        r["checks"]["opening_40_110_ms"] = False
-    if len(closings) >= 1 and closings[0]["complete"]:
-        d = 1e3 * closings[0]["duration"]
-        r["closing_ms"] = d
-        r["checks"]["closing_25_60_ms"] = 25 <= d <= 60
-        r["checks"]["closing_after_inversion"] = fall is not None and closings[0]["start"] >= fall
-    else:
-        r["checks"]["closing_25_60_ms"] = False
-        r["checks"]["closing_after_inversion"] = False
+    checks, r["opening_ms"], r["closing_ms"] = event_checks(ev, TARGETS_MS, fall)
+    r["checks"] = dict({"closed_until_jump_positive": first_open is not None and rise is not None and first_open > rise},
+                       **checks)
     results[name] = r
     return r
 

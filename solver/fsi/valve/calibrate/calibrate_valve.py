@@ -31,7 +31,6 @@ import bisect
 import csv
 import hashlib
 import json
-import math
 import os
 import subprocess
 import sys
@@ -185,21 +184,37 @@ def score(evs, targets, rise, fall):
     return pen, opening, closing
 
 
-def failed_checks(evs, targets, rise, fall):
-    """How many of the issue's checks a c(t) fails: opens once and closes once, opening and
-    closing durations in their intervals, opening after the jump turns positive, closing
-    after it inverts. The choice among 3D runs ranks by this first, then by the penalty."""
+def event_checks(evs, targets, fall):
+    """The issue's checks that follow from the valve events alone, by name: one complete
+    opening and one complete closing, their durations within `targets` [ms], the closing
+    starting at or after the pressure-gradient inversion `fall`. Works on these events and
+    on pulmo-fsi's (summary.json: duration null while incomplete); full_fsi_checks.py reports
+    the same checks. Returns (checks, opening_ms, closing_ms)."""
     (o_lo, o_hi), (c_lo, c_hi) = targets
     openings = [e for e in evs if e["kind"] == "opening"]
     closings = [e for e in evs if e["kind"] == "closing"]
-    o = openings[0] if openings else None
-    c = closings[0] if closings else None
-    ok = [len(openings) == 1 and len(closings) == 1 and all(e["duration"] is not None for e in evs),
-          o is not None and o["duration"] is not None and o_lo <= 1e3 * o["duration"] <= o_hi,
-          c is not None and c["duration"] is not None and c_lo <= 1e3 * c["duration"] <= c_hi,
-          o is not None and (rise is None or o["start"] >= rise - 1e-9),
-          c is not None and fall is not None and c["start"] >= fall - 1e-9]
-    return sum(1 for x in ok if not x)
+    o = openings[0] if openings and openings[0]["duration"] is not None else None
+    c = closings[0] if closings and closings[0]["duration"] is not None else None
+    o_ms = None if o is None else 1e3 * o["duration"]
+    c_ms = None if c is None else 1e3 * c["duration"]
+    checks = {
+        "opens_once_closes_once": len(openings) == 1 and len(closings) == 1 and
+        all(e["duration"] is not None for e in evs),
+        "opening_%g_%g_ms" % (o_lo, o_hi): o_ms is not None and o_lo <= o_ms <= o_hi,
+        "closing_%g_%g_ms" % (c_lo, c_hi): c_ms is not None and c_lo <= c_ms <= c_hi,
+        "closing_after_inversion": c is not None and fall is not None and c["start"] >= fall,
+    }
+    return checks, o_ms, c_ms
+
+
+def failed_checks(evs, targets, rise, fall):
+    """How many of the issue's checks a c(t) fails: event_checks, and the opening starting
+    after the jump turns positive. The choice among 3D runs ranks by this first, then by
+    the penalty."""
+    checks = event_checks(evs, targets, fall)[0]
+    opening = next((e for e in evs if e["kind"] == "opening"), None)
+    opens_after_rise = opening is not None and (rise is None or opening["start"] >= rise - 1e-9)
+    return sum(1 for ok in list(checks.values()) + [opens_after_rise] if not ok)
 
 
 def rank_key(ev, targets, rise, fall):
@@ -295,11 +310,10 @@ def fit_force(mon, shape, bc, k_prior):
     return k
 
 
-
 def evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall):
     """One 3D evaluation, recorded in cal["evaluations"] (a run folder with summary.json is
     reused; a new run counts against --max-3d). Returns None once that budget is spent, else
-    (evaluation, opening event, closing event); the force model cal["k"] is refitted to it."""
+    the evaluation (with "failed" if the run stopped); the force model cal["k"] is refitted to it."""
     folder = os.path.join(args.out, tag_of(p, eta, consts["dt"]))
     if not os.path.exists(os.path.join(folder, "summary.json")):
         if budget["new_runs"] >= args.max_3d:
@@ -309,15 +323,16 @@ def evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fal
     if res is None:
         ev = {"folder": folder, "params": p, "eta": eta, "failed": True}
         cal["evaluations"].append(ev)
-        return ev, None, None
+        return ev
     folder, mon = res
     evs = events(mon["t"], mon["c"])
-    pen, o, c = score(evs, targets, rise, fall)
+    pen = score(evs, targets, rise, fall)[0]
     cal["k"] = fit_force(mon, shape, bc, cal["k"])
     ev = {"folder": folder, "params": p, "eta": eta, "penalty": pen, "events": evs, "k_fit": cal["k"],
           "checks_failed": failed_checks(evs, targets, rise, fall)}
     cal["evaluations"].append(ev)
-    return ev, o, c
+    return ev
+
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -382,12 +397,11 @@ def main():
         folder = os.path.join(args.out, tag_of(p, eta, consts["dt"]))
         if any(e["folder"] == folder for e in cal["evaluations"]):
             continue
-        done = evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall)
-        if done is None or done[0].get("failed"):
+        ev = evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall)
+        if ev is None or ev.get("failed"):
             continue
-        done[0]["source"] = "--try"
-        print("calibrate-valve: 3D (--try) penalty %.1f, events %s" % (done[0]["penalty"], done[0]["events"]),
-              flush=True)
+        ev["source"] = "--try"
+        print("calibrate-valve: 3D (--try) penalty %.1f, events %s" % (ev["penalty"], ev["events"]), flush=True)
     json.dump(cal, open(cal_path, "w"), indent=1)
     best_tried = min((e for e in cal["evaluations"] if not e.get("failed")),
                      key=lambda e: rank_key(e, targets, rise, fall), default=None)
@@ -408,11 +422,10 @@ def main():
         eta = next((e for e in etas if os.path.join(args.out, tag_of(p, e, consts["dt"])) not in done), None)
         if eta is None:
             break
-        done = evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall)
-        if done is None:
+        ev = evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall)
+        if ev is None:
             break
         json.dump(cal, open(cal_path, "w"), indent=1)
-        ev = done[0]
         if ev.get("failed"):
             continue
         pen = ev["penalty"]
