@@ -86,6 +86,39 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
   PULMO_PETSC(VecAssemblyEnd(guess));
 }
 
+void FluidSystem::assemble_valve_velocity_rhs(Vec previous, const kernels::FluidCoefficients& k,
+                                              const riis::ValveBand& band, Vec b1) const {
+  Vec local;
+  PULMO_PETSC(VecGhostGetLocalForm(b1, &local));
+  PULMO_PETSC(VecSet(local, 0.0));
+  PetscScalar* b = nullptr;
+  PULMO_PETSC(VecGetArray(local, &b));
+  {
+    dofs::GhostedArray prev(previous, true);
+    std::array<Vec3, 8> x, u;
+    for (size_t c = 0; c < mesh_.cells.size(); ++c) {
+      if (!band.cell(static_cast<LocalIndex>(c))) continue;
+      const auto& cell = mesh_.cells[c];
+      for (int a = 0; a < 8; ++a) {
+        x[a] = mesh_.points[cell[a]];
+        u[a] = prev.velocity(cell[a]);
+      }
+      const auto rhs = kernels::valve_velocity_rhs(x, u, k, band.unit_velocity(static_cast<LocalIndex>(c)));
+      for (int a = 0; a < 8; ++a)
+        for (int i = 0; i < 4; ++i) b[4 * cell[a] + i] += rhs[4 * a + i];
+    }
+  }
+  PULMO_PETSC(VecRestoreArray(local, &b));
+  PULMO_PETSC(VecGhostRestoreLocalForm(b1, &local));
+  PULMO_PETSC(VecGhostUpdateBegin(b1, ADD_VALUES, SCATTER_REVERSE));
+  PULMO_PETSC(VecGhostUpdateEnd(b1, ADD_VALUES, SCATTER_REVERSE));
+  const std::vector<PetscScalar> zeros(dirichlet_rows_.size(), 0.0);
+  PULMO_PETSC(VecSetValues(b1, static_cast<PetscInt>(zeros.size()), dirichlet_rows_.data(), zeros.data(),
+                           INSERT_VALUES));
+  PULMO_PETSC(VecAssemblyBegin(b1));
+  PULMO_PETSC(VecAssemblyEnd(b1));
+}
+
 namespace {
 // The diagonal and off-diagonal SeqAIJ parts of the matrix (one part on one rank).
 struct MatrixParts {

@@ -34,6 +34,12 @@ class FluidSystem {
   // `guess`'s Dirichlet entries to their values at t.
   void assemble(double t, Vec previous, const kernels::FluidCoefficients& k, const riis::ValveBand* band,
                 Vec guess);
+  // The leaflet-velocity part b1 of the rhs (A x = b0 + c' b1; implicit valve coupling,
+  // issue 8) into `b1` (a ghosted vector of this system's layout): the band cells' terms
+  // for u_Gamma = eta g, zero on the Dirichlet rows. Same `previous`, k and band as the
+  // assemble() of the step. Collective.
+  void assemble_valve_velocity_rhs(Vec previous, const kernels::FluidCoefficients& k, const riis::ValveBand& band,
+                                   Vec b1) const;
   Mat matrix() const { return matrix_; }
   Vec rhs() const { return rhs_; }
 

@@ -185,6 +185,28 @@ void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
   }
 }
 
+std::array<double, element_dofs> valve_velocity_rhs(const std::array<Vec3, nodes_per_hex>& x,
+                                                    const std::array<Vec3, nodes_per_hex>& u_prev,
+                                                    const FluidCoefficients& k, const ResistiveData& valve) {
+  std::array<double, element_dofs> rhs{};
+  const auto& quad = hex_gauss_2x2x2();
+  for (int q = 0; q < 8; ++q) {
+    const Vec3& known = valve.sigma_u_gamma[q];
+    if (known.squaredNorm() == 0) continue;
+    const HexGeometry geo = hex_geometry(x, quad[q].xi);
+    const double dv = geo.det_j * quad[q].weight;
+    Vec3 w = Vec3::Zero();
+    for (int b = 0; b < 8; ++b) w += geo.n[b] * u_prev[b];
+    const double tm = k.supg_pspg ? tau_m(k, w, geo.metric, k.resistive_tau ? valve.sigma[q] : 0.0) : 0.0;
+    for (int a = 0; a < 8; ++a) {
+      const double test = geo.n[a] + tm * k.density * w.dot(geo.grad_n[a]);  // N_a + tau_M rho w.grad N_a
+      for (int i = 0; i < 3; ++i) rhs[4 * a + i] += dv * test * known[i];
+      rhs[4 * a + 3] += dv * tm * geo.grad_n[a].dot(known);
+    }
+  }
+  return rhs;
+}
+
 void assemble_neumann_face(const std::array<Vec3, nodes_per_quad>& x,
                            const std::array<Vec3, nodes_per_quad>& u_prev, double pressure,
                            double backflow_beta, double density, FaceSystem& out) {

@@ -40,7 +40,14 @@ bool ValveBand::update(double geometric_c, bool present, double dc_dt) {
   return moved;
 }
 
+kernels::ResistiveData ValveBand::unit_velocity(LocalIndex c) const {
+  kernels::ResistiveData d = data_[slot_[c]];
+  for (int q = 0; q < 8; ++q) d.sigma_u_gamma[q] = p_.velocity_fraction * sigma_g_[slot_[c]][q];
+  return d;
+}
+
 void ValveBand::rebuild() {
+  ++version_;
   slot_.assign(mesh_.cells.size(), -1);
   data_.clear();
   sigma_g_.clear();

@@ -32,6 +32,9 @@ class ValveBand {
   const kernels::ResistiveData* cell(LocalIndex c) const {
     return slot_.empty() || slot_[c] < 0 ? nullptr : &data_[slot_[c]];
   }
+  // Cell c's valve data for a unit leaflet velocity (c' = 1: sigma u_Gamma = eta (R/eps)
+  // delta g), for the leaflet-velocity part of the rhs (implicit coupling). c in the band.
+  kernels::ResistiveData unit_velocity(LocalIndex c) const;
   long cells_in_band() const { return static_cast<long>(data_.size()); }
   bool empty() const { return surfaces_.empty(); }
   const std::vector<std::unique_ptr<ImmersedSurface>>& surfaces() const { return surfaces_; }
@@ -45,6 +48,8 @@ class ValveBand {
     double delta, sign, g_dot_n;
   };
   const std::vector<PointSample>& samples() const { return samples_; }
+  // Incremented by every rebuild: what depends on the band's geometry can be cached by it.
+  long geometry_version() const { return version_; }
 
  private:
   void rebuild();
@@ -52,6 +57,7 @@ class ValveBand {
   std::vector<std::unique_ptr<ImmersedSurface>> surfaces_;
   BandParameters p_;
   double c_ = -1, dc_dt_ = 0;
+  long version_ = 0;
   bool present_ = true, built_ = false;
   std::vector<int> slot_;
   std::vector<kernels::ResistiveData> data_;

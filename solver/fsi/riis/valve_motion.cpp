@@ -28,7 +28,11 @@ void declare_parameters(Parameters& prm) {
       .real("valve/initial opening", 0.0, "", "c at the start time (fresh runs)", 0.0, 1.0)
       .real("valve/valve damping", 0.0, "1/s", "full-fsi: damping beta of the valve ODE (not the backflow beta)",
             0.0)
-      .real("valve/elasticity", 0.0, "N/m", "full-fsi: elasticity coefficient gamma", 0.0);
+      .real("valve/elasticity", 0.0, "N/m", "full-fsi: elasticity coefficient gamma", 0.0)
+      .selection("valve/coupling", "explicit", {"explicit", "implicit"},
+                 "full-fsi: explicit = thesis Algorithm 1 (integrals of step n-1, one RK4 step); implicit = the "
+                 "fluid force's dependence on c' taken at the new step (one more linear solve while the valve "
+                 "moves; stable with eta > 0, valve_dynamics.hpp)");
 }
 
 ValveMotion::ValveMotion(const Parameters& prm) {
@@ -42,6 +46,7 @@ ValveMotion::ValveMotion(const Parameters& prm) {
   t_close_ = prm.get_real("valve/closing time");
   ode_.valve_damping = prm.get_real("valve/valve damping");
   gamma_ = prm.get_real("valve/elasticity");
+  implicit_ = mode_ == Mode::full_fsi && prm.get_text("valve/coupling") == "implicit";
   if (mode_ == Mode::instantaneous)
     require_input(t_close_ > t_open_, fmt::format("parameter 'valve/closing time' ({} s) must follow "
                                                   "'valve/opening time' ({} s)",

@@ -37,6 +37,11 @@ class ValveMotion {
   Mode mode() const { return mode_; }
   bool on_off() const { return on_off_; }
   bool needs_integrals() const { return mode_ == Mode::full_fsi; }
+  // full-fsi with 'valve/coupling' = implicit: the solver advances c itself
+  // (valve::implicit_valve_position / implicit_valve_velocity) instead of advance().
+  bool implicit_coupling() const { return implicit_; }
+  double elasticity() const { return gamma_; }
+  double valve_damping() const { return ode_.valve_damping; }
   // c at time t for the prescribed modes.
   double prescribed(double t) const;
   // Advance the state from t^{n-1} to t^n = t_prev + dt.
@@ -53,6 +58,7 @@ class ValveMotion {
   Table table_;
   valve::ValveOdeParameters ode_;
   double gamma_ = 0;
+  bool implicit_ = false;
   mutable double last_forcing_ = 0;
 };
 

@@ -75,6 +75,10 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   x_ = dofs_->create_ghosted_vector();
   x_prev_ = dofs_->create_ghosted_vector();
   x_older_ = dofs_->create_ghosted_vector();
+  if (motion_->implicit_coupling()) {
+    b1_ = dofs_->create_ghosted_vector();
+    x1_ = dofs_->create_ghosted_vector();
+  }
   valve_.c = motion_->mode() == riis::ValveMotion::Mode::full_fsi ? prm.get_real("valve/initial opening")
                                                                   : motion_->prescribed(t0_);
   if (motion_->mode() == riis::ValveMotion::Mode::none) valve_.c = 0;
@@ -109,6 +113,8 @@ Simulation::~Simulation() {
   VecDestroy(&x_);
   VecDestroy(&x_prev_);
   VecDestroy(&x_older_);
+  VecDestroy(&b1_);
+  VecDestroy(&x1_);
 }
 
 void Simulation::check_valves() {
@@ -137,7 +143,7 @@ void Simulation::check_valves() {
   // elastic term must pull towards closure for every c in (0, 1] (model-notes section 4);
   // refuse parameters that would push the valve open instead.
   if (motion_->needs_integrals()) {
-    valve::check_damping_step(prm_.get_real("valve/valve damping"), dt_);
+    if (!motion_->implicit_coupling()) valve::check_damping_step(prm_.get_real("valve/valve damping"), dt_);
     for (const auto& file : valve_files_) {
       const auto shape = valve::tabulate_valve_shape(valve::read_valve_surface(file, true), 10);
       const double gamma = prm_.get_real("valve/elasticity"), h0 = prm_.get_real("valve/initial curvature term");
@@ -157,19 +163,10 @@ void Simulation::check_valves() {
   log::info("pulmo-fsi: valve band of the closed valve: {} cells", static_cast<long>(cells));
 }
 
-riis::ValveIntegrals Simulation::valve_integrals() const {
-  // Algorithm 1, step 1: the integrals of eq. 2.9 at the band's Gauss points from u^{n-1},
-  // p^{n-1} and the surface of step n-1 (thesis eqs. 2.13, 2.14), summed over ranks.
-  riis::ValveIntegrals in;
-#ifdef PULMO_HAVE_FSI_VALVE
-  const bool pressure_only = prm_.get_text("valve/fluid stress") == "pressure";
-  valve::ValveIntegralParameters vp;
-  vp.eps = band_->parameters().half_thickness;
-  vp.blood_density = coefficients_.density;
-  vp.density_scaling = prm_.get_real("valve/density factor");
-  vp.initial_curvature = prm_.get_real("valve/initial curvature term");
-  valve::ValveIntegrals sums;
-  dofs::GhostedArray x(x_, true);
+const std::vector<Simulation::ValvePoint>& Simulation::valve_points() const {
+  if (valve_points_version_ == band_->geometry_version()) return valve_points_;
+  valve_points_.clear();
+  const double eps = band_->parameters().half_thickness;
   const auto& quad = kernels::hex_gauss_2x2x2();
   std::set<std::pair<LocalIndex, int>> seen;  // a Gauss point near two surfaces is one point
   for (const auto& s : band_->samples()) {
@@ -179,17 +176,40 @@ riis::ValveIntegrals Simulation::valve_integrals() const {
     for (int a = 0; a < 8; ++a) pts[a] = local_.points[cell[a]];
     const auto geo = kernels::hex_geometry(pts, quad[s.q].xi);
     for (const auto& surface : band_->surfaces()) {
-      const auto sample = surface->evaluate_in_band(geo.x, vp.eps);
+      const auto sample = surface->evaluate_in_band(geo.x, eps);
       if (!sample.in_band) continue;
-      double p = 0;
-      kernels::Mat3 grad_u = kernels::Mat3::Zero();
-      for (int a = 0; a < 8; ++a) {
-        p += geo.n[a] * x.pressure(cell[a]);
-        grad_u += x.velocity(cell[a]) * geo.grad_n[a].transpose();
-      }
-      const double snn = pressure_only ? -p : valve::normal_stress(grad_u, p, coefficients_.viscosity, sample.normal);
-      valve::accumulate_valve_integrals(sample, geo.det_j * quad[s.q].weight, snn, vp, sums);
+      ValvePoint p{{}, geo.n, geo.grad_n, geo.det_j * quad[s.q].weight, sample};
+      for (int a = 0; a < 8; ++a) p.nodes[a] = cell[a];
+      valve_points_.push_back(p);
     }
+  }
+  valve_points_version_ = band_->geometry_version();
+  return valve_points_;
+}
+
+riis::ValveIntegrals Simulation::valve_integrals(Vec state) const {
+  // Algorithm 1, step 1: the integrals of eq. 2.9 at the band's Gauss points from the
+  // fluid state (u^{n-1}, p^{n-1} in the explicit coupling) and the band's current surface
+  // (thesis eqs. 2.13, 2.14), summed over ranks.
+  riis::ValveIntegrals in;
+#ifdef PULMO_HAVE_FSI_VALVE
+  const bool pressure_only = prm_.get_text("valve/fluid stress") == "pressure";
+  valve::ValveIntegralParameters vp;
+  vp.eps = band_->parameters().half_thickness;
+  vp.blood_density = coefficients_.density;
+  vp.density_scaling = prm_.get_real("valve/density factor");
+  vp.initial_curvature = prm_.get_real("valve/initial curvature term");
+  valve::ValveIntegrals sums;
+  dofs::GhostedArray x(state, true);
+  for (const auto& point : valve_points()) {
+    double p = 0;
+    kernels::Mat3 grad_u = kernels::Mat3::Zero();
+    for (int a = 0; a < 8; ++a) {
+      p += point.n[a] * x.pressure(point.nodes[a]);
+      grad_u += x.velocity(point.nodes[a]) * point.grad_n[a].transpose();
+    }
+    const double snn = pressure_only ? -p : valve::normal_stress(grad_u, p, coefficients_.viscosity, point.sample.normal);
+    valve::accumulate_valve_integrals(point.sample, point.weight, snn, vp, sums);
   }
   double local[7] = {sums.fluid,      sums.elastic,     sums.mass,         sums.mass_scale,
                      sums.area,       sums.side_weight, sums.stress_moment},
@@ -208,6 +228,37 @@ riis::ValveIntegrals Simulation::valve_integrals() const {
   in.mass = sums.mass;
 #endif
   return in;
+}
+
+solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previous, riis::ValveIntegrals& integrals,
+                                                              double& assembly_s) {
+  // valve_dynamics.hpp (implicit-velocity coupling): x_ holds x0, the step's solution
+  // with c' = 0 on the surface at c^n.
+  integrals = valve_integrals(x_);
+  valve::ImplicitValveForces f;
+  f.fluid_static = integrals.fluid;
+  f.elastic = motion_->elasticity() * integrals.elastic;
+  f.mass = integrals.mass;
+  solve::LinearSolver::Result r1;
+  r1.converged = true;
+  const double drive = valve::implicit_valve_drive(dc_dt_previous, dt_, f);
+  const bool eta = band_->parameters().velocity_fraction > 0;
+  if (eta && !valve::implicit_valve_stays_at_bound(valve_.c, drive)) {
+    const double t0 = MPI_Wtime();
+    system_->assemble_valve_velocity_rhs(x_prev_, coefficients_, *band_, b1_);
+    assembly_s += MPI_Wtime() - t0;
+    r1 = solver_->solve(system_->matrix(), b1_, x1_, false);  // x1 of the last step as the guess
+    f.fluid_per_velocity = valve_integrals(x1_).fluid;
+  }
+  valve_.dc_dt = valve::implicit_valve_velocity(valve_.c, dc_dt_previous, dt_, motion_->valve_damping(), f);
+  if (valve_.dc_dt != 0) {
+    PULMO_PETSC(VecAXPY(x_, valve_.dc_dt, x1_));
+    band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c), valve_.dc_dt);
+  }
+  integrals.fluid = f.fluid_static + valve_.dc_dt * f.fluid_per_velocity;
+  last_fluid_per_velocity_ = f.fluid_per_velocity;
+  last_forcing_ = (integrals.fluid - f.elastic) / f.mass;
+  return r1;
 }
 
 void Simulation::check_solution(long step, double t) {
@@ -303,6 +354,7 @@ nlohmann::json Simulation::run() {
   const bool fail_on_its = prm_.get_bool("linear solver/fail on no convergence");
   const bool extrapolate = prm_.get_bool("linear solver/extrapolated initial guess");
   const bool full_fsi = motion_->needs_integrals();
+  const bool implicit = motion_->implicit_coupling();
   // Monitor columns (pipeline/README.md).
   std::vector<std::string> columns = {"t", "c", "dc_dt"};
   for (const auto& b : bcs_->boundaries()) columns.push_back("Q_" + b.name);
@@ -311,7 +363,7 @@ nlohmann::json Simulation::run() {
   for (const char* c : {"krylov_its", "step_s", "assembly_s", "level_set_s", "pc_setup_s", "solve_s", "output_s"})
     columns.push_back(c);
   if (full_fsi)
-    for (const char* c : {"ode_fluid", "ode_elastic", "ode_mass", "ode_rhs"}) columns.push_back(c);
+    for (const char* c : {"ode_fluid", "ode_elastic", "ode_mass", "ode_rhs", "ode_dF_dv"}) columns.push_back(c);
   if (!restarted_) write_outputs(0, t_);
   StepTimes total;
   long total_its = 0, steps_done = 0, level_set_updates = 0, pc_builds = 0;
@@ -330,13 +382,21 @@ nlohmann::json Simulation::run() {
     const double t_prev = t_, t = t0_ + n * dt_;
     // Algorithm 1, steps 1-2.
     riis::ValveIntegrals integrals;
-    if (full_fsi) {
-      const double t_ode = MPI_Wtime();
-      integrals = valve_integrals();
-      valve_ode_s += MPI_Wtime() - t_ode;  // the Full FSI extra cost (issue 8 benchmark)
-    }
     const riis::ValveState before = valve_;
-    valve_ = motion_->advance(valve_, t_prev, dt_, integrals);
+    if (implicit) {
+      // c^n from c'^{n-1}; c'^n after the fluid solve (couple_valve_velocity).
+      valve_.c_previous = before.c;
+      valve_.c = valve::implicit_valve_position({before.c, before.dc_dt}, dt_);
+      valve_.dc_dt = 0;
+    } else {
+      if (full_fsi) {
+        const double t_ode = MPI_Wtime();
+        integrals = valve_integrals(x_);
+        valve_ode_s += MPI_Wtime() - t_ode;  // the Full FSI extra cost (issue 8 benchmark)
+      }
+      valve_ = motion_->advance(valve_, t_prev, dt_, integrals);
+      last_forcing_ = motion_->last_forcing();
+    }
     // Valve events: c leaves a bound, reaches the other.
     if (!band_->empty()) {
       if (before.c <= 0 && valve_.c > 0) events.push_back({{"kind", "opening"}, {"start", t_prev}, {"jump_at_start_Pa", last_jump}});
@@ -357,7 +417,7 @@ nlohmann::json Simulation::run() {
     t1 = MPI_Wtime();
     system_->assemble(t, x_prev_, coefficients_, band_->empty() ? nullptr : band_.get(), x_);
     st.assembly = MPI_Wtime() - t1;
-    const auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, preconditioner_due(n, last_its));
+    auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, preconditioner_due(n, last_its));
     last_its = r.iterations;
     if (extrapolate) PULMO_PETSC(VecCopy(x_prev_, x_older_));
     have_older_ = extrapolate;
@@ -367,6 +427,17 @@ nlohmann::json Simulation::run() {
     }
     st.setup = r.setup_s;
     st.solve = r.solve_s;
+    if (implicit && r.converged) {
+      const double t_ode = MPI_Wtime();
+      const auto r1 = couple_valve_velocity(before.dc_dt, integrals, st.assembly);
+      valve_ode_s += MPI_Wtime() - t_ode - r1.solve_s - r1.setup_s;
+      st.solve += r1.solve_s + r1.setup_s;
+      if (!r1.converged) {
+        r.converged = false;
+        r.reason = "the valve-velocity solve x1: " + r1.reason;
+        r.iterations = r1.iterations;
+      }
+    }
     step_ = n;
     t_ = t;
     // Step 5: checks (collective), monitor, outputs.
@@ -406,6 +477,7 @@ nlohmann::json Simulation::run() {
       io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, checkpoint_state());
       pc_.force = true;  // a run restarted from here builds its preconditioner afresh: so do we
       have_older_ = false;  // and has no x^(n-1) for its first initial guess: nor do we
+      if (x1_) PULMO_PETSC(VecSet(x1_, 0.0));  // nor the previous x1 (implicit coupling)
     }
     st.output = MPI_Wtime() - t1;
     st.total = MPI_Wtime() - step_start;
@@ -417,7 +489,7 @@ nlohmann::json Simulation::run() {
                            st.output});
     if (full_fsi)
       row.insert(row.end(), {integrals.fluid, prm_.get_real("valve/elasticity") * integrals.elastic, integrals.mass,
-                             motion_->last_forcing()});  // ode_elastic = gamma E [N] (pipeline/README.md)
+                             last_forcing_, last_fluid_per_velocity_});  // ode_elastic = gamma E [N] (pipeline/README.md)
     output_->monitor_row(columns, row);
     total.assembly += st.assembly;
     total.level_set += st.level_set;

@@ -48,7 +48,25 @@ class Simulation {
 
  private:
   void check_valves();
-  riis::ValveIntegrals valve_integrals() const;
+  // The integrals of eq. 2.9 for the fluid state x (ghosted) on the band's current surface.
+  riis::ValveIntegrals valve_integrals(Vec x) const;
+  // The band's quadrature points with their shape functions and level-set samples, rebuilt
+  // only when the band's geometry changed (a valve at rest, or the second integral of the
+  // implicit coupling, reuses them: the closest-point and curvature evaluations were most of
+  // the Full FSI extra cost).
+  struct ValvePoint {
+    std::array<LocalIndex, 8> nodes;
+    std::array<double, 8> n;
+    std::array<Vec3, 8> grad_n;
+    double weight;  // quadrature weight x det J [m^3]
+    valve::BandSample sample;
+  };
+  const std::vector<ValvePoint>& valve_points() const;
+  // Implicit coupling, after x_ = x0 was solved with c' = 0 on the surface at c^n: c'^n,
+  // and x1 (solved only while the valve moves) added as x_ += c'^n x1. Returns x1's solve
+  // (iterations 0 when skipped); `integrals` gets F0 + c'^n F1, E and M.
+  solve::LinearSolver::Result couple_valve_velocity(double dc_dt_previous, riis::ValveIntegrals& integrals,
+                                                    double& assembly_s);
   void check_solution(long step, double t);
   io::CheckpointState checkpoint_state() const;
   void write_outputs(long step, double t);
@@ -74,8 +92,12 @@ class Simulation {
   kernels::FluidCoefficients coefficients_;
   Vec x_ = nullptr, x_prev_ = nullptr;
   Vec x_older_ = nullptr;      // x^(n-1), for the extrapolated initial guess
+  Vec b1_ = nullptr, x1_ = nullptr;  // implicit coupling: A x1 = b1, the response to c' = 1
+  double last_forcing_ = 0, last_fluid_per_velocity_ = 0;  // monitor (implicit coupling)
   bool have_older_ = false;    // false on a run's first step and after a checkpoint
   riis::ValveState valve_;
+  mutable std::vector<ValvePoint> valve_points_;
+  mutable long valve_points_version_ = -1;
   double t0_ = 0, dt_ = 0, t_ = 0, max_velocity_ = 0;
   long step_ = 0, n_steps_ = 0, outputs_written_ = 0;
   int upstream_tag_ = -1;

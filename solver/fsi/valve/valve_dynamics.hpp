@@ -46,6 +46,42 @@ constexpr double rk4_real_stability_limit = 2.785293563405;
 void check_damping_step(double valve_damping, double dt);
 
 // ---------------------------------------------------------------------------------------
+// Added by fullfsi (issue 8): the implicit-velocity coupling ('valve/coupling' = implicit).
+// With eta > 0 the fluid sees the leaflet velocity (u_Gamma = eta c' g) and answers with
+// a force that depends on c' at once: the blood next to a moving leaflet moves with it
+// (an added mass) and is braked by the resistive layer. Lagging that force by one step
+// (Algorithm 1's explicit coupling) is unstable at the small leaflet masses of the
+// reduced model: the runs with eta = 0.1 and 1 chattered or stopped GMRES (calibrate
+// README). The fluid step is linear in c' (A x = b0 + c' b1), so its solution is
+// x0 + c' x1 and its force F0 + c' F1 with F1 = dF/dc' [N s]. One BDF1 step of the ODE,
+// implicit in the velocity and explicit in the position (the surface the fluid sees):
+//   c^n = clamp(c^{n-1} + dt c'^{n-1}),
+//   M (c'^n - c'^{n-1}) / dt + beta M c'^n = F0 + F1 c'^n - gamma E      (at c^n),
+// solved exactly for c'^n, then the contact rule at a bound. F1 < 0 (a resisting fluid)
+// keeps it stable for any M > 0, including the quasi-static limit M -> 0.
+// ---------------------------------------------------------------------------------------
+
+// c^n of the implicit-velocity step: c^{n-1} + dt c'^{n-1}, clamped to [0, 1].
+double implicit_valve_position(const ValveState& previous, double dt);
+
+struct ImplicitValveForces {
+  double fluid_static = 0;        // F0: fluid force of the step's solution with c' = 0 [N]
+  double fluid_per_velocity = 0;  // F1 = dF/dc' [N s]
+  double elastic = 0;             // gamma E at c^n [N]
+  double mass = 0;                // M at c^n [kg m]
+};
+
+// The right-hand side M c'^{n-1} / dt + F0 - gamma E [N]: at a bound (c = 0 or 1) the
+// valve stays put when it points outwards, whatever F1 (the solver then skips x1).
+double implicit_valve_drive(double dc_dt_previous, double dt, const ImplicitValveForces& f);
+bool implicit_valve_stays_at_bound(double c, double drive);
+
+// c'^n [1/s] at position c (contact rule applied). A NumericalError when the
+// denominator M/dt + beta M - F1 is not positive (the fluid would feed the motion).
+double implicit_valve_velocity(double c, double dc_dt_previous, double dt, double valve_damping,
+                               const ImplicitValveForces& f);
+
+// ---------------------------------------------------------------------------------------
 // Added by fsi-valve: the integrals of eq. 2.9 over the quadrature points of the band
 // (thesis eqs. 2.13, 2.14), as pure functions. Not collective: each rank accumulates its
 // own cells, the solver sums the four ValveIntegrals fields across ranks (MPI_SUM), then

@@ -364,3 +364,106 @@ TEST(ValveIntegrals, ElasticTermAloneClosesAnOpenValve) {
   EXPECT_EQ(s.dc_dt, 0.0);
   EXPECT_LT(steps, 20000);
 }
+
+// ---------------------------------------------------------------------------------------
+// The implicit-velocity coupling (valve_dynamics.hpp, 'valve/coupling' = implicit).
+// ---------------------------------------------------------------------------------------
+namespace {
+// n steps of the implicit-velocity scheme for a fluid force F0 + F1 c' with F0, F1
+// constant: M c'' + (beta M - F1) c' = F0 - gamma E.
+ValveState integrate_implicit(ValveState s, double t_end, int steps, double beta, const ImplicitValveForces& f) {
+  const double dt = t_end / steps;
+  for (int n = 0; n < steps; ++n) {
+    const double c = implicit_valve_position(s, dt);
+    s = {c, implicit_valve_velocity(c, s.dc_dt, dt, beta, f)};
+  }
+  return s;
+}
+}  // namespace
+
+// M c'' + lambda M c' = a M from rest, lambda = beta - F1/M: c' = (a/lambda)(1 - exp(-lambda t)),
+// c = (a/lambda) t - (a/lambda^2)(1 - exp(-lambda t)). BDF1 in the velocity, explicit in the
+// position: first order, so halving dt halves the error (ratio 2 +- 0.2).
+TEST(ValveImplicit, ConstantForcesMatchAnalyticWithOrderOne) {
+  ImplicitValveForces f;
+  f.mass = 1e-6;
+  f.fluid_per_velocity = -2e-5;  // N s: with beta = 30, lambda = 50 1/s
+  f.fluid_static = 3e-4;
+  f.elastic = 1e-4;
+  const double beta = 30, lambda = beta - f.fluid_per_velocity / f.mass, a = (f.fluid_static - f.elastic) / f.mass;
+  const double t_end = 0.004;  // c stays inside (0, 1)
+  const double v_exact = a / lambda * (1 - std::exp(-lambda * t_end));
+  const double c_exact = a / lambda * t_end - a / (lambda * lambda) * (1 - std::exp(-lambda * t_end));
+  ASSERT_LT(c_exact, 1.0);
+  double previous_v = 0, previous_c = 0;
+  for (int steps : {50, 100, 200, 400}) {
+    const auto s = integrate_implicit({0, 0}, t_end, steps, beta, f);
+    const double ev = std::abs(s.dc_dt - v_exact), ec = std::abs(s.c - c_exact);
+    EXPECT_LT(ev, 0.05 * v_exact) << steps;
+    if (previous_v > 0) {
+      EXPECT_NEAR(previous_v / ev, 2.0, 0.2) << steps;
+      EXPECT_NEAR(previous_c / ec, 2.0, 0.2) << steps;
+    }
+    previous_v = ev;
+    previous_c = ec;
+  }
+}
+
+// The reason for the scheme: a fluid damping far beyond what the explicit step can carry
+// (-F1 dt / M = 40). The explicitly lagged force, F0 + F1 c'^{n-1}, grows 39-fold a step; the implicit step goes straight to the terminal velocity (F0 - gamma E)/(-F1)
+// and stays there without overshoot.
+TEST(ValveImplicit, StiffFluidDampingIsStableWhereTheLaggedForceIsNot) {
+  ImplicitValveForces f;
+  f.mass = 1e-7;
+  f.fluid_per_velocity = -1e-3;
+  f.fluid_static = 1e-3;
+  const double dt = 4e-3, terminal = f.fluid_static / -f.fluid_per_velocity;
+  ValveState s{0, 0};
+  for (int n = 0; n < 50; ++n) {
+    const double c = implicit_valve_position(s, dt);
+    s = {c, implicit_valve_velocity(c, s.dc_dt, dt, 0, f)};
+    if (s.c >= 1) break;
+    EXPECT_LE(s.dc_dt, terminal * (1 + 1e-9)) << n;
+    EXPECT_GT(s.dc_dt, 0) << n;
+  }
+  EXPECT_NEAR(s.dc_dt, terminal, 1e-3 * terminal);
+  // Lagged: the force frozen at F0 + F1 c'^{n-1} over the step (an RK4 step with a frozen
+  // forcing and no damping is exact, c'^n = c'^{n-1} + dt force / M); no bounds here.
+  double lagged = 0;
+  for (int n = 0; n < 5; ++n) lagged += dt * (f.fluid_static + f.fluid_per_velocity * lagged) / f.mass;
+  EXPECT_GT(std::abs(lagged), 1e3 * terminal);
+}
+
+// Contact at the bounds: closed and pushed closed, it stays at rest; open and pushed open,
+// it stays; the first step of the other sign moves it off the bound.
+TEST(ValveImplicit, BoundsStickAndRelease) {
+  ImplicitValveForces f;
+  f.mass = 1e-6;
+  f.fluid_per_velocity = -1e-4;
+  f.fluid_static = -1e-3;
+  EXPECT_TRUE(implicit_valve_stays_at_bound(0, implicit_valve_drive(0, 1e-3, f)));
+  EXPECT_EQ(implicit_valve_velocity(0, 0, 1e-3, 10, f), 0.0);
+  EXPECT_GT(implicit_valve_velocity(1, 0, 1e-3, 10, f), -1e9);
+  EXPECT_LT(implicit_valve_velocity(1, 0, 1e-3, 10, f), 0.0);  // open, pushed closed: leaves 1
+  f.fluid_static = 1e-3;
+  EXPECT_TRUE(implicit_valve_stays_at_bound(1, implicit_valve_drive(0, 1e-3, f)));
+  EXPECT_EQ(implicit_valve_velocity(1, 0, 1e-3, 10, f), 0.0);
+  EXPECT_GT(implicit_valve_velocity(0, 0, 1e-3, 10, f), 0.0);  // closed, pushed open: leaves 0
+  EXPECT_EQ(implicit_valve_position({0.999, 5}, 1e-3), 1.0);
+  EXPECT_EQ(implicit_valve_position({0.001, -5}, 1e-3), 0.0);
+}
+
+// A fluid that would feed the motion (dF/dc' > M/dt + beta M) is a NumericalError that
+// names dF/dc', not a silent sign flip of the velocity.
+TEST(ValveImplicit, FeedingFluidIsANumericalError) {
+  ImplicitValveForces f;
+  f.mass = 1e-6;
+  f.fluid_per_velocity = 2e-3;  // > M/dt = 1e-3
+  f.fluid_static = 1e-3;
+  try {
+    implicit_valve_velocity(0.5, 0, 1e-3, 0, f);
+    ADD_FAILURE() << "accepted";
+  } catch (const pulmo::NumericalError& e) {
+    EXPECT_NE(std::string(e.what()).find("dF/dc' = 0.002"), std::string::npos) << e.what();
+  }
+}

@@ -160,3 +160,32 @@ TEST(FsiKernels, OptimisedElementKernelMatchesReference) {
       ASSERT_NEAR(fast.rhs[i], ref.rhs[i], 1e-12 * rscale) << "variant " << variant << " rhs " << i;
   }
 }
+
+// The leaflet-velocity part of the rhs (implicit valve coupling, issue 8): the full
+// element rhs is linear in u_Gamma, so rhs(u_Gamma) - rhs(0) must equal
+// valve_velocity_rhs, with and without SUPG-PSPG (1e-12 of the largest entry).
+TEST(FsiKernels, ValveVelocityRhsIsTheLeafletVelocityPartOfTheRhs) {
+  std::array<Vec3, 8> x = box(2e-3, 1.5e-3, 2.5e-3, Vec3(0.01, -0.02, 0.03));
+  for (int a = 0; a < 8; ++a) x[a] += 2e-4 * Vec3(std::sin(3.0 * a), std::cos(5.0 * a), std::sin(7.0 * a + 1));
+  std::array<Vec3, 8> u;
+  for (int a = 0; a < 8; ++a) u[a] = Vec3(0.3 * std::sin(a + 1.0), -0.2 * std::cos(2.0 * a), 0.8 + 0.1 * a);
+  ResistiveData moving, still;
+  moving.active = still.active = true;
+  for (int q = 0; q < 8; ++q) {
+    moving.sigma[q] = still.sigma[q] = 4e6 * (1 + std::sin(q));
+    moving.sigma_u_gamma[q] = moving.sigma[q] * Vec3(0.01 * q, -0.02, 0.05);
+  }
+  for (bool supg : {false, true}) {
+    FluidCoefficients k;
+    k.supg_pspg = supg;
+    ElementSystem with, without;
+    assemble_vms_element(x, u, k, &moving, with);
+    assemble_vms_element(x, u, k, &still, without);
+    const auto part = valve_velocity_rhs(x, u, k, moving);
+    double scale = 0;
+    for (double e : part) scale = std::max(scale, std::abs(e));
+    ASSERT_GT(scale, 0);
+    for (int i = 0; i < element_dofs; ++i)
+      EXPECT_NEAR(with.rhs[i] - without.rhs[i], part[i], 1e-12 * scale) << "supg " << supg << " rhs " << i;
+  }
+}
