@@ -100,8 +100,9 @@ void ValveBand::rebuild() {
         if (delta <= 0) continue;
         any = true;
         rd.sigma[q] += r_over_eps * delta;
-        sg[q] += r_over_eps * delta * s.g;
-        samples_.push_back({static_cast<LocalIndex>(c), q, delta, s.phi >= 0 ? 1.0 : -1.0, s.g.dot(s.normal)});
+        sg[q] += r_over_eps * delta * p_.open_fraction * s.g;
+        samples_.push_back({static_cast<LocalIndex>(c), q, delta, s.phi >= 0 ? 1.0 : -1.0,
+                            p_.open_fraction * s.g.dot(s.normal)});
       }
     }
     if (!any) continue;

@@ -17,6 +17,9 @@ struct BandParameters {
   double resistance = 1e4;      // R [kg/(m s)]
   double half_thickness = 2.5e-3;  // eps [m]
   double velocity_fraction = 0;    // eta
+  // f ('valve/open fraction'): the surface moves by f g per unit c, so the leaflet
+  // velocity is u_Gamma = eta c' f g; the surfaces themselves are updated at f c.
+  double open_fraction = 1;
   bool band_shortcuts = true;      // near() per cell + evaluate_in_band (same band, faster)
 };
 

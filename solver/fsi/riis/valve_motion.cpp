@@ -26,13 +26,22 @@ void declare_parameters(Parameters& prm) {
                "find the band with the valve library's near() per cell and evaluate_in_band() per point (same "
                "band, several times faster than the exact distance at every point of the valve's box)")
       .real("valve/initial opening", 0.0, "", "c at the start time (fresh runs)", 0.0, 1.0)
+      .real("valve/open fraction", 1.0, "",
+            "full-fsi: f, the surface at opening c is the closed shape displaced by f c OpenDisplacement, so c = 1 "
+            "is the fraction f of the template's open configuration (the orifice the leaflets reach; issue 8); the "
+            "prescribed modes open fully",
+            0.05, 1.0)
       .real("valve/valve damping", 0.0, "1/s", "full-fsi: damping beta of the valve ODE (not the backflow beta)",
             0.0)
       .real("valve/elasticity", 0.0, "N/m", "full-fsi: elasticity coefficient gamma", 0.0)
       .selection("valve/coupling", "explicit", {"explicit", "implicit"},
                  "full-fsi: explicit = thesis Algorithm 1 (integrals of step n-1, one RK4 step); implicit = the "
-                 "fluid force's dependence on c' taken at the new step (one more linear solve while the valve "
-                 "moves; stable with eta > 0, valve_dynamics.hpp)");
+                 "fluid force's dependence on c' taken at the new step (one loose extra linear solve while the "
+                 "valve moves; stable with eta > 0, valve_dynamics.hpp)")
+      .real("valve/velocity solve tolerance", 1e-3, "",
+            "implicit coupling: GMRES relative tolerance of A x1 = b1, the fluid's response to c' = 1 (only its "
+            "force dF/dc' is used, so it needs few digits)",
+            1e-12, 0.1);
 }
 
 ValveMotion::ValveMotion(const Parameters& prm) {
@@ -42,6 +51,8 @@ ValveMotion::ValveMotion(const Parameters& prm) {
           : mode == "table"         ? Mode::table
                                     : Mode::full_fsi;
   on_off_ = prm.get_bool("valve/on-off");
+  // The open fraction is the Full FSI valve's (the prescribed scenarios open as thesis 4.3).
+  open_fraction_ = mode_ == Mode::full_fsi ? prm.get_real("valve/open fraction") : 1.0;
   t_open_ = prm.get_real("valve/opening time");
   t_close_ = prm.get_real("valve/closing time");
   ode_.valve_damping = prm.get_real("valve/valve damping");

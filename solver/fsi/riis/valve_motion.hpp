@@ -23,6 +23,7 @@ struct ValveIntegrals {
   double fluid = 0;    // int sign(phi) (sigma n).n delta [N]
   double elastic = 0;  // int (H - H_hat - H0) delta [m]
   double mass = 0;     // int rho_Gamma g.n delta [kg]
+  double area = 0;     // int delta [m^2]
 };
 
 struct ValveState {
@@ -42,18 +43,21 @@ class ValveMotion {
   bool implicit_coupling() const { return implicit_; }
   double elasticity() const { return gamma_; }
   double valve_damping() const { return ode_.valve_damping; }
+  double open_fraction() const { return open_fraction_; }
   // c at time t for the prescribed modes.
   double prescribed(double t) const;
   // Advance the state from t^{n-1} to t^n = t_prev + dt.
   ValveState advance(const ValveState& s, double t_prev, double dt, const ValveIntegrals& integrals) const;
-  // The geometry the surface takes for state c (on-off: closed while visible).
-  double geometric_opening(double c) const { return on_off_ ? 0.0 : c; }
+  // The geometry the surface takes for state c: the fraction f c of the template's opening
+  // ('valve/open fraction'; on-off: closed while visible).
+  double geometric_opening(double c) const { return on_off_ ? 0.0 : open_fraction_ * c; }
   bool surface_present(double c) const { return !on_off_ || c < 0.5; }
   double last_forcing() const { return last_forcing_; }
 
  private:
   Mode mode_ = Mode::none;
   bool on_off_ = false;
+  double open_fraction_ = 1;
   double t_open_ = 0, t_close_ = 0;
   Table table_;
   valve::ValveOdeParameters ode_;

@@ -117,7 +117,8 @@ LinearSolver::~LinearSolver() {
   ISDestroy(&pressure_);
 }
 
-LinearSolver::Result LinearSolver::solve(Mat a, Vec b, Vec x, bool rebuild_preconditioner) {
+LinearSolver::Result LinearSolver::solve(Mat a, Vec b, Vec x, bool rebuild_preconditioner,
+                                        double relative_tolerance) {
   Result r;
   double t0 = MPI_Wtime();
   // Reuse keeps the PC (and inside it the fieldsplit sub-matrices, selfp and BoomerAMG)
@@ -142,7 +143,12 @@ LinearSolver::Result LinearSolver::solve(Mat a, Vec b, Vec x, bool rebuild_preco
   }
   PULMO_PETSC(KSPSetUp(ksp_));
   double t1 = MPI_Wtime();
+  PetscReal rtol = 0, abstol = 0, dtol = 0;
+  PetscInt max_its = 0;
+  PULMO_PETSC(KSPGetTolerances(ksp_, &rtol, &abstol, &dtol, &max_its));
+  if (relative_tolerance > 0) PULMO_PETSC(KSPSetTolerances(ksp_, relative_tolerance, abstol, dtol, max_its));
   PULMO_PETSC(KSPSolve(ksp_, b, x));
+  if (relative_tolerance > 0) PULMO_PETSC(KSPSetTolerances(ksp_, rtol, abstol, dtol, max_its));
   r.setup_s = t1 - t0;
   r.solve_s = MPI_Wtime() - t1;
   PetscInt its = 0;

@@ -37,8 +37,9 @@ class LinearSolver {
   };
   // Solves A x = b with x as the initial guess. Collective. With
   // rebuild_preconditioner = false the preconditioner of an earlier call is reused (the
-  // first call always builds it).
-  Result solve(Mat a, Vec b, Vec x, bool rebuild_preconditioner = true);
+  // first call always builds it). relative_tolerance > 0 replaces the configured one for
+  // this solve only.
+  Result solve(Mat a, Vec b, Vec x, bool rebuild_preconditioner = true, double relative_tolerance = 0);
 
  private:
   KSP ksp_ = nullptr;

@@ -69,6 +69,7 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   bp.resistance = prm.get_real("valve/resistance");
   bp.half_thickness = prm.get_real("valve/half thickness");
   bp.velocity_fraction = prm.get_real("valve/velocity fraction");
+  bp.open_fraction = motion_->open_fraction();
   bp.band_shortcuts = prm.get_bool("valve/band shortcuts");
   band_ = std::make_unique<riis::ValveBand>(local_, std::move(in.surfaces), bp);
   // 4. State: at rest, or from a checkpoint.
@@ -144,15 +145,7 @@ void Simulation::check_valves() {
   // refuse parameters that would push the valve open instead.
   if (motion_->needs_integrals()) {
     if (!motion_->implicit_coupling()) valve::check_damping_step(prm_.get_real("valve/valve damping"), dt_);
-    for (const auto& file : valve_files_) {
-      const auto shape = valve::tabulate_valve_shape(valve::read_valve_surface(file, true), 10);
-      const double gamma = prm_.get_real("valve/elasticity"), h0 = prm_.get_real("valve/initial curvature term");
-      const double mean = valve::check_elastic_sign(shape, gamma, h0, file);
-      log::info("pulmo-fsi: valve '{}': mean of H - H_hat - H0 >= {:.4g} 1/m over c in (0, 1]; the closed valve "
-                "opens once the fluid force exceeds gamma E(0) = {:.4g} N (a uniform jump of {:.4g} Pa)",
-                file, mean, gamma * (shape[0].curvature_change - h0 * shape[0].area),
-                gamma * (shape[0].curvature_change / shape[0].area - h0));
-    }
+    check_band_elastic_sign();
   }
 #endif
   band_->update(motion_->geometric_opening(valve_.c), true, 0.0);
@@ -179,12 +172,44 @@ const std::vector<Simulation::ValvePoint>& Simulation::valve_points() const {
       const auto sample = surface->evaluate_in_band(geo.x, eps);
       if (!sample.in_band) continue;
       ValvePoint p{{}, geo.n, geo.grad_n, geo.det_j * quad[s.q].weight, sample};
+      p.sample.g *= band_->parameters().open_fraction;  // d(position)/dc = f g (mass term)
       for (int a = 0; a < 8; ++a) p.nodes[a] = cell[a];
       valve_points_.push_back(p);
     }
   }
   valve_points_version_ = band_->geometry_version();
   return valve_points_;
+}
+
+void Simulation::check_band_elastic_sign() {
+#ifdef PULMO_HAVE_FSI_VALVE
+  // The elastic term the ODE integrates is the band integral E(c) = int (H - H_hat - H0)
+  // delta, not its eps -> 0 limit on the surface: on the synthetic valves the band sees
+  // only part of the surface's curvature change (the hinge lies outside the fluid), so the
+  // two can disagree in sign. The sign rule (model-notes section 4) is checked on what
+  // the solver uses: the band at c = 0, 0.1, ..., 1 on this mesh.
+  const double gamma = motion_->elasticity(), h0 = prm_.get_real("valve/initial curvature term");
+  std::vector<valve::ValveShapeRow> rows;
+  std::string table;
+  for (int i = 0; i <= 10; ++i) {
+    valve::ValveShapeRow r;
+    r.c = 0.1 * i;
+    band_->update(motion_->geometric_opening(r.c), true, 0.0);
+    const auto in = valve_integrals(x_);
+    r.area = in.area;
+    r.curvature_change = in.elastic + h0 * in.area;  // int (H - H_hat) delta
+    rows.push_back(r);
+    table += fmt::format(" {:.1f}: {:.4g}", r.c, r.area > 0 ? r.curvature_change / r.area : 0.0);
+  }
+  const std::string name = valve_files_.empty() ? std::string("valve") : valve_files_.front();
+  log::info("pulmo-fsi: valve band, mean of H - H_hat over c [1/m]:{}", table);
+  const double mean = valve::check_elastic_sign(rows, gamma, h0, name);
+  log::info("pulmo-fsi: valve '{}': in the band, mean of H - H_hat - H0 >= {:.4g} 1/m over c in (0, 1]; the closed "
+            "valve opens once the fluid force exceeds gamma E(0) = {:.4g} N; the open valve starts closing once it "
+            "drops below gamma E(1) = {:.4g} N",
+            name, mean, gamma * (rows[0].curvature_change - h0 * rows[0].area),
+            gamma * (rows[10].curvature_change - h0 * rows[10].area));
+#endif
 }
 
 riis::ValveIntegrals Simulation::valve_integrals(Vec state) const {
@@ -226,14 +251,17 @@ riis::ValveIntegrals Simulation::valve_integrals(Vec state) const {
   in.fluid = valve::fluid_force(sums);  // gauge invariant (valve_dynamics.hpp)
   in.elastic = sums.elastic;
   in.mass = sums.mass;
+  in.area = sums.area;
 #endif
   return in;
 }
 
 solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previous, riis::ValveIntegrals& integrals,
                                                               double& assembly_s) {
-  // valve_dynamics.hpp (implicit-velocity coupling): x_ holds x0, the step's solution
-  // with c' = 0 on the surface at c^n.
+  // valve_dynamics.hpp (implicit-velocity coupling): x_ holds x0, the step's solution with
+  // c' = 0 on the surface at c^n. While the valve moves, x1 (A x1 = b1, the response to
+  // c' = 1) is solved from the last x1 to 'valve/velocity solve tolerance': c' x1 is a few
+  // percent of the solution, so its error stays below x0's.
   integrals = valve_integrals(x_);
   valve::ImplicitValveForces f;
   f.fluid_static = integrals.fluid;
@@ -247,7 +275,7 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previ
     const double t0 = MPI_Wtime();
     system_->assemble_valve_velocity_rhs(x_prev_, coefficients_, *band_, b1_);
     assembly_s += MPI_Wtime() - t0;
-    r1 = solver_->solve(system_->matrix(), b1_, x1_, false);  // x1 of the last step as the guess
+    r1 = solver_->solve(system_->matrix(), b1_, x1_, false, prm_.get_real("valve/velocity solve tolerance"));
     f.fluid_per_velocity = valve_integrals(x1_).fluid;
   }
   valve_.dc_dt = valve::implicit_valve_velocity(valve_.c, dc_dt_previous, dt_, motion_->valve_damping(), f);
@@ -384,7 +412,7 @@ nlohmann::json Simulation::run() {
     riis::ValveIntegrals integrals;
     const riis::ValveState before = valve_;
     if (implicit) {
-      // c^n from c'^{n-1}; c'^n after the fluid solve (couple_valve_velocity).
+      // c^n from c'^{n-1}; c'^n with the fluid solve of step n (couple_valve_velocity).
       valve_.c_previous = before.c;
       valve_.c = valve::implicit_valve_position({before.c, before.dc_dt}, dt_);
       valve_.dc_dt = 0;
@@ -418,13 +446,6 @@ nlohmann::json Simulation::run() {
     system_->assemble(t, x_prev_, coefficients_, band_->empty() ? nullptr : band_.get(), x_);
     st.assembly = MPI_Wtime() - t1;
     auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, preconditioner_due(n, last_its));
-    last_its = r.iterations;
-    if (extrapolate) PULMO_PETSC(VecCopy(x_prev_, x_older_));
-    have_older_ = extrapolate;
-    if (r.preconditioner_rebuilt) {
-      preconditioner_built(n, r.iterations);
-      ++pc_builds;
-    }
     st.setup = r.setup_s;
     st.solve = r.solve_s;
     if (implicit && r.converged) {
@@ -437,6 +458,13 @@ nlohmann::json Simulation::run() {
         r.reason = "the valve-velocity solve x1: " + r1.reason;
         r.iterations = r1.iterations;
       }
+    }
+    last_its = r.iterations;
+    if (extrapolate) PULMO_PETSC(VecCopy(x_prev_, x_older_));
+    have_older_ = extrapolate;
+    if (r.preconditioner_rebuilt) {
+      preconditioner_built(n, r.iterations);
+      ++pc_builds;
     }
     step_ = n;
     t_ = t;

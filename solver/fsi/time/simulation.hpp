@@ -4,6 +4,8 @@
 //   3. move the valve surfaces and update the narrow-band level set,
 //   4. assemble and solve the linear system of the BDF1 step,
 //   5. check the solution, write monitor, fields and checkpoints.
+// With 'valve/coupling' = implicit (full-fsi) steps 1-2 become c^n = c^{n-1} + dt c'^{n-1},
+// and c'^n is solved after step 4 together with the fluid (couple_valve_velocity).
 // Set-up (partition, dofs, boundary conditions, input checks) happens in the
 // constructor, before any step. Collective over `comm`.
 #pragma once
@@ -48,6 +50,7 @@ class Simulation {
 
  private:
   void check_valves();
+  void check_band_elastic_sign();
   // The integrals of eq. 2.9 for the fluid state x (ghosted) on the band's current surface.
   riis::ValveIntegrals valve_integrals(Vec x) const;
   // The band's quadrature points with their shape functions and level-set samples, rebuilt

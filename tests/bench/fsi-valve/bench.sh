@@ -40,14 +40,18 @@ load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 # The Full FSI valve opens from rest at t0 only if the jump is there: start it at c = 0.3 so
 # that it moves during the whole window.
 INITIAL_C=0.3 fsi "$work/full-fsi" --set valve/motion=full-fsi
-python3 - "$work/full-fsi/monitor.csv" "$work/table.csv" <<'PY'
+# the table gives the surface's own opening: f c with f the Full FSI valve's open fraction
+# (the prescribed modes open fully), so that both runs move the same surface
+open_fraction=$(awk '$1=="set" && $2=="open" && $3=="fraction" {v=$5} END {print (v == "" ? 1 : v)}' "${prms[@]}")
+python3 - "$work/full-fsi/monitor.csv" "$work/table.csv" "$open_fraction" <<'PY'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
+f_open = float(sys.argv[3])
 with open(sys.argv[2], "w") as f:
     f.write("t,c\n")
-    f.write("0,0.3\n")
+    f.write("0,%.17g\n" % (0.3 * f_open))
     for r in rows:
-        f.write("%s,%s\n" % (r["t"], r["c"]))
+        f.write("%s,%.17g\n" % (r["t"], f_open * float(r["c"])))
 PY
 INITIAL_C=0.3 fsi "$work/prescribed" --set valve/motion=table --set "valve/opening table=$work/table.csv"
 load_after=$(cut -d' ' -f1-3 /proc/loadavg)

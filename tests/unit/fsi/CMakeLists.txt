@@ -14,6 +14,7 @@ pulmo_add_test(NAME unit.fsi.kernels SOURCES kernels_test.cpp LIBS pulmo_fsi_tes
 pulmo_add_test(NAME unit.fsi.poiseuille SOURCES poiseuille_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 300)
 pulmo_add_test(NAME unit.fsi.resistive_layer SOURCES resistive_layer_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 300)
 pulmo_add_test(NAME unit.fsi.optimisations SOURCES optimisations_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 300)
+pulmo_add_test(NAME unit.fsi.implicit_coupling SOURCES implicit_coupling_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 300)
 pulmo_add_test(NAME unit.fsi.bad_inputs SOURCES bad_inputs_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 300)
 
 # Poiseuille on a pipe meshed by pulmo-surface -> pulmo-tetmesh -> pulmo-tet2hex, solved by

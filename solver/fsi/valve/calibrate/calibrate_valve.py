@@ -239,10 +239,17 @@ def proxy_search(shape, bc, consts, targets, h0, k, grid):
     return ranked
 
 
-def tag_of(p, eta, dt):
-    key = json.dumps({"beta": p["beta"], "gamma": p["gamma"], "s": p["s"], "h0": p["h0"], "eta": eta, "dt": dt},
-                     sort_keys=True)
-    return "eval-" + hashlib.sha1(key.encode()).hexdigest()[:10]
+def tag_of(p, eta, consts):
+    """The evaluation's folder name: a hash of everything that changes its run. The coupling
+    and the open fraction of the parameter files enter only when they differ from pulmo-fsi's
+    defaults (explicit, 1), so the folders of earlier calibrations keep their names."""
+    key = {"beta": p["beta"], "gamma": p["gamma"], "s": p["s"], "h0": p["h0"], "eta": eta, "dt": consts["dt"]}
+    if consts.get("coupling", "explicit") != "explicit":
+        key["coupling"] = consts["coupling"]
+    f = p.get("f", consts.get("open_fraction", 1.0))
+    if f != 1.0:
+        key["open_fraction"] = f
+    return "eval-" + hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:10]
 
 
 def fsi_sets(p, eta):
@@ -253,11 +260,11 @@ def fsi_sets(p, eta):
         "valve/density factor=%.6g" % p["s"],
         "valve/initial curvature term=%.6g" % p["h0"],
         "valve/velocity fraction=%.6g" % eta,
-    ]
+    ] + (["valve/open fraction=%.6g" % p["f"]] if "f" in p else [])
 
 
 def run_3d(args, p, eta, consts):
-    folder = os.path.join(args.out, tag_of(p, eta, consts["dt"]))
+    folder = os.path.join(args.out, tag_of(p, eta, consts))
     summary = os.path.join(folder, "summary.json")
     if os.path.exists(summary):
         print("calibrate-valve: reusing %s" % folder, flush=True)
@@ -314,7 +321,7 @@ def evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fal
     """One 3D evaluation, recorded in cal["evaluations"] (a run folder with summary.json is
     reused; a new run counts against --max-3d). Returns None once that budget is spent, else
     the evaluation (with "failed" if the run stopped); the force model cal["k"] is refitted to it."""
-    folder = os.path.join(args.out, tag_of(p, eta, consts["dt"]))
+    folder = os.path.join(args.out, tag_of(p, eta, consts))
     if not os.path.exists(os.path.join(folder, "summary.json")):
         if budget["new_runs"] >= args.max_3d:
             return None
@@ -355,8 +362,9 @@ def main():
                     help="keep the other parameters of --from and search gamma only (thesis 4.4.2)")
     ap.add_argument("--from", dest="from_json", default=None, help="calibration.json of another case")
     ap.add_argument("--try", dest="try_list", default="",
-                    help="'beta,gamma,s,eta;...': 3D candidates evaluated before the proxy's (e.g. after a 3D run "
-                         "showed the proxy's force model off); their run folders are reused like the others")
+                    help="'beta,gamma,s,eta[,f];...': 3D candidates evaluated before the proxy's (e.g. after a 3D run "
+                         "showed the proxy's force model off; f the open fraction, else the parameter files'); their "
+                         "run folders are reused like the others")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     targets = (tuple(float(x) for x in args.opening.split(",")), tuple(float(x) for x in args.closing.split(",")))
@@ -374,8 +382,12 @@ def main():
         for w in (line.split() for line in open(name)):
             if len(w) >= 4 and w[0] == "set" and " ".join(w[1:3]) == "half thickness":
                 consts["eps"] = float(w[-1])
-            if len(w) >= 4 and w[0] == "set" and w[1] == "density":
+            if len(w) >= 4 and w[0] == "set" and w[1] == "density" and w[2] == "=":  # not 'density factor'
                 consts["rho"] = float(w[-1])
+            if len(w) >= 4 and w[0] == "set" and w[1] == "coupling":
+                consts["coupling"] = w[-1]
+            if len(w) >= 5 and w[0] == "set" and " ".join(w[1:3]) == "open fraction":
+                consts["open_fraction"] = float(w[-1])
     h0 = shape.h0_bound - args.h0_margin
     print("calibrate-valve: %s: min over c of mean(H - H_hat) = %.1f 1/m -> H0 = %.1f 1/m; dp inverts at %s s, %s s"
           % (args.run, shape.h0_bound, h0, rise, fall), flush=True)
@@ -392,9 +404,12 @@ def main():
     chosen = None
     rounds = cal.setdefault("proxy_rounds", [])
     for item in filter(None, args.try_list.split(";")):
-        beta, gamma, s_, eta = (float(x) for x in item.split(","))
+        values = [float(x) for x in item.split(",")]
+        beta, gamma, s_, eta = values[:4]
         p = {"beta": beta, "gamma": gamma, "s": s_, "h0": h0}
-        folder = os.path.join(args.out, tag_of(p, eta, consts["dt"]))
+        if len(values) > 4:
+            p["f"] = values[4]  # the open fraction, else the parameter files' value
+        folder = os.path.join(args.out, tag_of(p, eta, consts))
         if any(e["folder"] == folder for e in cal["evaluations"]):
             continue
         ev = evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall)
@@ -419,7 +434,7 @@ def main():
         # The next 3D candidate: the best proxy parameters with the first eta not yet run.
         p = best["params"]
         done = {e["folder"] for e in cal["evaluations"]}
-        eta = next((e for e in etas if os.path.join(args.out, tag_of(p, e, consts["dt"])) not in done), None)
+        eta = next((e for e in etas if os.path.join(args.out, tag_of(p, e, consts)) not in done), None)
         if eta is None:
             break
         ev = evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall)

@@ -1,0 +1,134 @@
+// The implicit-velocity valve coupling (issue 8, 'valve/coupling' = implicit) on a mesh: a
+// flat resistive disc across a pipe whose opening field is a uniform downstream
+// translation g, so that the valve is a piston. With the leaflet velocity in the resistive
+// term (eta > 0) and almost no valve mass, the fluid can only pass by moving the disc, and
+// the force balance makes the disc move with the fluid it blocks: eta c' g_z equals the
+// mean velocity through the pipe up to the leak through the layer (about dp eps / R) and
+// the wall's boundary layer (15 % allowed; 3 % measured on this mesh). The explicit
+// coupling (Algorithm 1, the force of step n-1) cannot carry that stiff feedback with the
+// same parameters: it bangs between the bounds, or the run stops.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "pipeline/errors.hpp"
+#include "pipeline/table.hpp"
+#include "support/pipe_mesh.hpp"
+#include "support/run_case.hpp"
+
+using namespace pulmo::fsi;
+using namespace pulmo::fsi::testing;
+
+namespace {
+
+constexpr double pipe_radius = 0.01, g_z = 0.006, eta = 0.5;
+
+std::vector<std::string> settings(const std::string& coupling) {
+  return {"time/time step=1e-3",
+          "time/end time=0.02",
+          "valve/motion=full-fsi",
+          "valve/coupling=" + coupling,
+          "valve/velocity fraction=0.5",
+          "valve/density factor=0.01",
+          "valve/valve damping=0",
+          "valve/elasticity=0",
+          "valve/resistance=1e3",
+          "valve/half thickness=2e-3",
+          "boundary conditions/wall=wall",
+          "boundary conditions/pressure=inlet: 20; outlet: 0",
+          "linear solver/relative tolerance=1e-10",
+          "output/every=1000",
+          "output/checkpoint every=1000"};
+}
+
+std::vector<std::unique_ptr<riis::ImmersedSurface>> disc() {
+  std::vector<std::unique_ptr<riis::ImmersedSurface>> v;
+  v.push_back(std::make_unique<riis::FlatDisc>(Vec3(0, 0, 0.016), Vec3(0, 0, 1), 0.012, Vec3(0, 0, g_z)));
+  return v;
+}
+
+mesh::HexMesh pipe() {
+  PipeSpec spec;
+  spec.radius = pipe_radius;
+  spec.length = 0.04;
+  spec.core = 4;
+  spec.ring = 2;
+  spec.layers = 16;
+  return make_pipe(spec);
+}
+
+}  // namespace
+
+TEST(FsiImplicitCoupling, ThePistonValveMovesWithTheFluid) {
+  if (!riis::have_valve_library()) GTEST_SKIP() << "pulmo-fsi built without the valve library";
+  const std::string folder = scratch_folder("implicit-coupling");
+  const auto implicit = run_case(pipe(), settings("implicit"), folder + "/implicit", disc());
+  const auto monitor = pulmo::read_csv(folder + "/implicit/monitor.csv");
+  const auto& c = monitor.column("c");
+  const auto& v = monitor.column("dc_dt");
+  const auto& q = monitor.column("Q_outlet");
+  const auto& df = monitor.column("ode_dF_dv");
+  const double area = M_PI * pipe_radius * pipe_radius;
+  int moving = 0;
+  for (size_t n = 1; n < c.size(); ++n) {
+    EXPECT_GE(v[n], 0.0) << "step " << n << ": the disc moved upstream under a downstream jump";
+    if (!(c[n] > 0 && c[n] < 1)) continue;
+    ++moving;
+    EXPECT_LT(df[n], 0.0) << "step " << n << ": the fluid does not resist the disc's motion";
+    const double piston = eta * v[n] * g_z, mean = q[n] / area;
+    std::printf("t = %.3f s: c = %.4f, eta c' g_z = %.4g m/s, Q/A = %.4g m/s, dF/dc' = %.3g N s\n",
+                monitor.column("t")[n], c[n], piston, mean, df[n]);
+    EXPECT_NEAR(mean / piston, 1.0, 0.15) << "step " << n;
+  }
+  EXPECT_GE(moving, 10);
+  EXPECT_GT(implicit.summary["valve_events"].size(), 0u);
+
+  // The explicit coupling, the same valve: it bangs between the bounds (c goes up, down,
+  // up again, or jumps by more than half its range in one step), or the run stops.
+  bool stopped = false;
+  try {
+    run_case(pipe(), settings("explicit"), folder + "/explicit", disc());
+  } catch (const std::runtime_error&) {
+    stopped = true;
+  }
+  if (!stopped) {
+    const auto explicit_monitor = pulmo::read_csv(folder + "/explicit/monitor.csv");
+    const auto& ce = explicit_monitor.column("c");
+    int reversals = 0, last_direction = 0;
+    double largest_jump = 0;
+    for (size_t n = 1; n < ce.size(); ++n) {
+      const double d = ce[n] - ce[n - 1];
+      largest_jump = std::max(largest_jump, std::abs(d));
+      const int direction = d > 0 ? 1 : (d < 0 ? -1 : 0);
+      if (direction != 0 && last_direction != 0 && direction != last_direction) ++reversals;
+      if (direction != 0) last_direction = direction;
+    }
+    std::printf("explicit coupling: %d reversals of c, largest one-step change %.3f\n", reversals, largest_jump);
+    EXPECT_TRUE(reversals >= 1 || largest_jump > 0.5) << "the explicit coupling carried the stiff fluid feedback";
+  }
+}
+
+// 'valve/open fraction' f: the surface moves by f g per unit c, so the piston's velocity is
+// eta c' f g_z (the same 15 % as above), and the valve's c = 1 is the disc moved by f g.
+TEST(FsiImplicitCoupling, TheOpenFractionScalesTheLeafletVelocity) {
+  if (!riis::have_valve_library()) GTEST_SKIP() << "pulmo-fsi built without the valve library";
+  const std::string folder = scratch_folder("implicit-coupling-fraction");
+  constexpr double f = 0.5;
+  auto s = settings("implicit");
+  s.push_back("valve/open fraction=0.5");
+  run_case(pipe(), s, folder + "/run", disc());
+  const auto monitor = pulmo::read_csv(folder + "/run/monitor.csv");
+  const auto& c = monitor.column("c");
+  const auto& v = monitor.column("dc_dt");
+  const auto& q = monitor.column("Q_outlet");
+  int moving = 0;
+  for (size_t n = 1; n < c.size(); ++n) {
+    if (!(c[n] > 0 && c[n] < 1)) continue;
+    ++moving;
+    EXPECT_NEAR(q[n] / (M_PI * pipe_radius * pipe_radius) / (eta * v[n] * f * g_z), 1.0, 0.15) << "step " << n;
+  }
+  EXPECT_GE(moving, 10);
+}
