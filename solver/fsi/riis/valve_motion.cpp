@@ -21,7 +21,9 @@ void declare_parameters(Parameters& prm) {
       .real("valve/resistance", 1e4, "kg/(m s)", "resistance R of the leaflets (thesis 4.1)", 0.0)
       .real("valve/half thickness", 2.5e-3, "m", "half-thickness eps of the smeared leaflet (thesis 4.1)", 1e-6, 0.1)
       .real("valve/velocity fraction", 0.0, "",
-            "eta: u_Gamma = eta c'(t) g in the resistive term (0 quasi-static, thesis 4.4)", 0.0, 1.0)
+            "eta: u_Gamma = eta c'(t) g in the resistive term (0 quasi-static, thesis 4.4; the instantaneous "
+            "and on-off modes have no leaflet velocity)",
+            0.0, 1.0)
       .boolean("valve/band shortcuts", true,
                "find the band with the valve library's near() per cell and evaluate_in_band() per point (same "
                "band, several times faster than the exact distance at every point of the valve's box)")

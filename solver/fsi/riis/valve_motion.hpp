@@ -44,6 +44,10 @@ class ValveMotion {
   double elasticity() const { return gamma_; }
   double valve_damping() const { return ode_.valve_damping; }
   double open_fraction() const { return open_fraction_; }
+  // What multiplies c' in u_Gamma = eta c' g: 0 where c jumps (instantaneous: a jump has no
+  // leaflet velocity, and eta (c^n - c^{n-1})/dt would be a spike of 1/dt) or the surface
+  // does not follow c (on-off), else 1.
+  double leaflet_velocity_scale() const { return mode_ == Mode::instantaneous || on_off_ ? 0.0 : 1.0; }
   // c at time t for the prescribed modes.
   double prescribed(double t) const;
   // Advance the state from t^{n-1} to t^n = t_prev + dt.

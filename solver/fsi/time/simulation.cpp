@@ -436,7 +436,8 @@ nlohmann::json Simulation::run() {
     }
     // Step 3: move the surface, update the level set.
     double t1 = MPI_Wtime();
-    if (band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c), valve_.dc_dt))
+    if (band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c),
+                      motion_->leaflet_velocity_scale() * valve_.dc_dt))
       ++level_set_updates;
     st.level_set = MPI_Wtime() - t1;
     // Step 4: assemble and solve.

@@ -10,7 +10,8 @@
 # Usage: full_fsi.sh BUILD_DIR CASE [RES]
 # Environment: PULMO_VALVE_INPUTS (folder holding <case>/<res>/, default SOURCE/runs),
 # FSI_RANKS (default 2), FULL_FSI_RUNS="calibrated half-dt eta1 eta0 eta0.1" (the runs to make;
-# a run folder with a summary.json is reused, so an interrupted validation resumes),
+# a run folder with a summary.json is reused if it ran with the same parameter files and
+# settings, so an interrupted validation resumes and a recalibration reruns),
 # FULL_FSI_T1 (end time, default 0.52 s: past the closing). This script sets
 # valve/motion = full-fsi whatever the parameter files say.
 # Exit 77 (skipped) when the inputs or pulmo-fsi are missing.
@@ -34,10 +35,17 @@ mkdir -p "$work"
 pressure=$(python3 -c "import json,sys;c=json.load(open(sys.argv[1]))['caps'];print('; '.join(x['name']+(': p_in' if x['tag']==2 else ': p_out') for x in c))" "$inputs/surface.quality.json")
 dt=$(prm_value time step)
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+run_key() {  # the parameter files' settings (comments aside) and the run's own, hashed
+  { grep -hv -E '^[[:space:]]*(#|$)' "${prms[@]}"; printf '%s\n' "$@" "${FULL_FSI_T1:-0.52}"; } | sha1sum | cut -c1-16
+}
 run() {  # run NAME --set ... : one pulmo-fsi run, reused when it finished before
   local name=$1; shift
   local out="$work/$name"
-  if [ -f "$out/summary.json" ]; then echo "full_fsi: reusing $out"; return; fi
+  # reused only if it ran with the same parameter files and settings (a recalibration reruns it)
+  local key
+  key=$(run_key "$@")
+  if [ -f "$out/summary.json" ] && [ "$(cat "$out.key" 2>/dev/null)" = "$key" ]; then echo "full_fsi: reusing $out"; return; fi
+  if [ -f "$out.failed" ] && [ "$(cat "$out.key" 2>/dev/null)" != "$key" ]; then rm -f "$out.failed"; fi
   # a run that stopped with an error is not retried (FULL_FSI_RETRY=1 does): its message stays
   if [ -f "$out.failed" ] && [ -z "${FULL_FSI_RETRY:-}" ]; then echo "full_fsi: $case $name failed before: $(cat "$out.failed")"; return; fi
   rm -rf "$out" "$out.failed"
@@ -45,8 +53,9 @@ run() {  # run NAME --set ... : one pulmo-fsi run, reused when it finished befor
   mpirun --oversubscribe -np "${FSI_RANKS:-2}" "$exe" --mesh "$inputs/hex.vtu" --valve "$inputs/valve.vtp" \
     --bc "$inputs/circulation/bc.csv" "${prm_args[@]}" --set "boundary conditions/pressure=$pressure" \
     --set output/progress=false --set output/every=1000000 --set valve/motion=full-fsi \
-    --set "time/end time=${FULL_FSI_T1:-0.52}" "$@" -o "$out" > "$work/$name.log" 2>&1 \
-    || { grep -m1 -E "pulmo-fsi: (error|numerical failure|internal error)" "$work/$name.log" > "$out.failed" || echo "stopped without a message, see $work/$name.log" > "$out.failed"
+    --set "time/end time=${FULL_FSI_T1:-0.52}" "$@" -o "$out" > "$work/$name.log" 2>&1 && echo "$key" > "$out.key" \
+    || { echo "$key" > "$out.key"
+         grep -m1 -E "pulmo-fsi: (error|numerical failure|internal error)" "$work/$name.log" > "$out.failed" || echo "stopped without a message, see $work/$name.log" > "$out.failed"
          echo "full_fsi: $case $name failed: $(cat "$out.failed")"; }
 }
 # A run whose valve is still closing at its end time is continued from its checkpoint into

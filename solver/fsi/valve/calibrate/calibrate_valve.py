@@ -17,6 +17,8 @@ Two levels (README.md next to this file):
   2. 3D pulmo-fsi runs of the best proxy candidates (with the eta candidates in order), each
      in its own run folder named by its parameters and REUSED if its summary.json exists, so
      an interrupted calibration resumes where it stopped.
+The coupling and the open fraction f come from the parameter files (a --try candidate may
+set f as a fifth value); both enter the evaluation folders' hash.
 H0 (the initial curvature term) is not searched: it follows from the valve's shape, H0 =
 min over c of mean(H - H_hat) - margin, so that the elastic term pulls towards closure for
 every c (model-notes section 4; pulmo-fsi refuses other signs).
@@ -151,6 +153,16 @@ def proxy_run(p, shape, bc, consts, k):
     return ts, cs
 
 
+# A duration closer than this to a bound of its interval is penalised: the issue lets a halved
+# time step move an event by up to 5 ms, so a choice nearer a bound may leave the interval at
+# another dt or on the second patient.
+BOUND_MARGIN_MS = 5.0
+
+
+def bound_margin_penalty(d, lo, hi):
+    return 0.5 * max(0.0, BOUND_MARGIN_MS - min(abs(d - lo), abs(hi - d)))
+
+
 def score(evs, targets, rise, fall):
     """0 when: one complete opening then one complete closing, durations in the intervals,
     opening after the jump turns positive, closing after it inverts. Otherwise a penalty in
@@ -167,6 +179,7 @@ def score(evs, targets, rise, fall):
         d = 1e3 * opening["duration"]
         pen += max(0.0, o_lo - d) + max(0.0, d - o_hi)
         pen += 0.05 * abs(d - 76.0)  # prefer the physiological mean inside the interval
+        pen += bound_margin_penalty(d, o_lo, o_hi)
     if rise is not None and opening["start"] < rise - 1e-9:
         pen += 1e3 * (rise - opening["start"])
     if closing is None:
@@ -177,6 +190,7 @@ def score(evs, targets, rise, fall):
         d = 1e3 * closing["duration"]
         pen += max(0.0, c_lo - d) + max(0.0, d - c_hi)
         pen += 0.05 * abs(d - 42.0)
+        pen += bound_margin_penalty(d, c_lo, c_hi)
         if fall is not None and closing["start"] < fall - 1e-9:
             pen += 1e3 * (fall - closing["start"])
     extra = sum(1 for e in evs if e["kind"] == "opening") - 1
@@ -362,7 +376,7 @@ def main():
                     help="keep the other parameters of --from and search gamma only (thesis 4.4.2)")
     ap.add_argument("--from", dest="from_json", default=None, help="calibration.json of another case")
     ap.add_argument("--try", dest="try_list", default="",
-                    help="'beta,gamma,s,eta[,f];...': 3D candidates evaluated before the proxy's (e.g. after a 3D run "
+                    help="'beta,gamma,s,eta[,f]/...' (or ';'-separated): 3D candidates evaluated before the proxy's (e.g. after a 3D run "
                          "showed the proxy's force model off; f the open fraction, else the parameter files'); their "
                          "run folders are reused like the others")
     args = ap.parse_args()
@@ -394,6 +408,10 @@ def main():
     cal_path = os.path.join(args.out, "calibration.json")
     cal = json.load(open(cal_path)) if os.path.exists(cal_path) else {"evaluations": []}
     cal.setdefault("k", [0.5, 0.5, 0.5, 0.5])
+    for e in cal["evaluations"]:  # the stored events under this version's score
+        if not e.get("failed"):
+            e["penalty"] = score(e["events"], targets, rise, fall)[0]
+            e["checks_failed"] = failed_checks(e["events"], targets, rise, fall)
     grid = {"beta": [0, 5, 10, 20, 40, 80], "gamma": geometric(0.005, 2.0, 17), "s": geometric(0.25, 64, 9)}
     base = None
     if args.from_json:
@@ -403,7 +421,7 @@ def main():
     budget = {"new_runs": 0}
     chosen = None
     rounds = cal.setdefault("proxy_rounds", [])
-    for item in filter(None, args.try_list.split(";")):
+    for item in filter(None, args.try_list.replace("/", ";").split(";")):  # '/' passes through make and sh
         values = [float(x) for x in item.split(",")]
         beta, gamma, s_, eta = values[:4]
         p = {"beta": beta, "gamma": gamma, "s": s_, "h0": h0}
