@@ -102,7 +102,7 @@ void ValveBand::rebuild() {
         rd.sigma[q] += r_over_eps * delta;
         sg[q] += r_over_eps * delta * p_.open_fraction * s.g;
         samples_.push_back({static_cast<LocalIndex>(c), q, delta, s.phi >= 0 ? 1.0 : -1.0,
-                            p_.open_fraction * s.g.dot(s.normal)});
+                            p_.open_fraction * s.g.dot(s.normal), s});
       }
     }
     if (!any) continue;

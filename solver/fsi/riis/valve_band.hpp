@@ -49,6 +49,7 @@ class ValveBand {
     LocalIndex cell;
     int q;
     double delta, sign, g_dot_n;
+    BandSample sample;  // the level set's sample there (one per surface in band at the point)
   };
   const std::vector<PointSample>& samples() const { return samples_; }
   // Incremented by every rebuild: what depends on the band's geometry can be cached by it.

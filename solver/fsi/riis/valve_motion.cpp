@@ -40,9 +40,10 @@ void declare_parameters(Parameters& prm) {
                  "full-fsi: explicit = thesis Algorithm 1 (integrals of step n-1, one RK4 step); implicit = the "
                  "fluid force's dependence on c' taken at the new step (one loose extra linear solve while the "
                  "valve moves; stable with eta > 0, valve_dynamics.hpp)")
-      .real("valve/velocity solve tolerance", 1e-3, "",
-            "implicit coupling: GMRES relative tolerance of A x1 = b1, the fluid's response to c' = 1 (only its "
-            "force dF/dc' is used, so it needs few digits)",
+      .real("valve/velocity solve tolerance", 1e-2, "",
+            "implicit coupling: GMRES relative tolerance of A x1 = b1, the fluid's response to c' = 1 (x1 gives "
+            "dF/dc' and the correction c' x1 of the solution; on patient-b 1e-2 moved Q_inlet by 1 % of its peak "
+            "and c by 0.01 against 1e-5, the valve events not at all)",
             1e-12, 0.1);
 }
 

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <set>
 
 #include <fmt/format.h>
 
@@ -157,25 +156,20 @@ void Simulation::check_valves() {
 }
 
 const std::vector<Simulation::ValvePoint>& Simulation::valve_points() const {
+  // The band's own samples (the level set was evaluated there when the band was rebuilt);
+  // only the shape functions are added.
   if (valve_points_version_ == band_->geometry_version()) return valve_points_;
   valve_points_.clear();
-  const double eps = band_->parameters().half_thickness;
   const auto& quad = kernels::hex_gauss_2x2x2();
-  std::set<std::pair<LocalIndex, int>> seen;  // a Gauss point near two surfaces is one point
   for (const auto& s : band_->samples()) {
-    if (!seen.insert({s.cell, s.q}).second) continue;
     const auto& cell = local_.cells[s.cell];
     std::array<Vec3, 8> pts;
     for (int a = 0; a < 8; ++a) pts[a] = local_.points[cell[a]];
     const auto geo = kernels::hex_geometry(pts, quad[s.q].xi);
-    for (const auto& surface : band_->surfaces()) {
-      const auto sample = surface->evaluate_in_band(geo.x, eps);
-      if (!sample.in_band) continue;
-      ValvePoint p{{}, geo.n, geo.grad_n, geo.det_j * quad[s.q].weight, sample};
-      p.sample.g *= band_->parameters().open_fraction;  // d(position)/dc = f g (mass term)
-      for (int a = 0; a < 8; ++a) p.nodes[a] = cell[a];
-      valve_points_.push_back(p);
-    }
+    ValvePoint p{{}, geo.n, geo.grad_n, geo.det_j * quad[s.q].weight, s.sample};
+    for (int a = 0; a < 8; ++a) p.nodes[a] = cell[a];
+    p.sample.g *= band_->parameters().open_fraction;  // d(position)/dc = f g (mass term)
+    valve_points_.push_back(p);
   }
   valve_points_version_ = band_->geometry_version();
   return valve_points_;
@@ -260,8 +254,8 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previ
                                                               double& assembly_s) {
   // valve_dynamics.hpp (implicit-velocity coupling): x_ holds x0, the step's solution with
   // c' = 0 on the surface at c^n. While the valve moves, x1 (A x1 = b1, the response to
-  // c' = 1) is solved from the last x1 to 'valve/velocity solve tolerance': c' x1 is a few
-  // percent of the solution, so its error stays below x0's.
+  // c' = 1) is solved from the last x1 to 'valve/velocity solve tolerance' (1e-2: a third of
+  // x0's iterations; c' x1 is a few percent of the solution, see the parameter's help).
   integrals = valve_integrals(x_);
   valve::ImplicitValveForces f;
   f.fluid_static = integrals.fluid;
@@ -391,7 +385,7 @@ nlohmann::json Simulation::run() {
   for (const char* c : {"krylov_its", "step_s", "assembly_s", "level_set_s", "pc_setup_s", "solve_s", "output_s"})
     columns.push_back(c);
   if (full_fsi)
-    for (const char* c : {"ode_fluid", "ode_elastic", "ode_mass", "ode_rhs", "ode_dF_dv"}) columns.push_back(c);
+    for (const char* c : {"ode_fluid", "ode_elastic", "ode_mass", "ode_rhs", "ode_dF_dv", "x1_its"}) columns.push_back(c);
   if (!restarted_) write_outputs(0, t_);
   StepTimes total;
   long total_its = 0, steps_done = 0, level_set_updates = 0, pc_builds = 0;
@@ -452,6 +446,7 @@ nlohmann::json Simulation::run() {
     if (implicit && r.converged) {
       const double t_ode = MPI_Wtime();
       const auto r1 = couple_valve_velocity(before.dc_dt, integrals, st.assembly);
+      last_x1_iterations_ = r1.iterations;
       valve_ode_s += MPI_Wtime() - t_ode - r1.solve_s - r1.setup_s;
       st.solve += r1.solve_s + r1.setup_s;
       if (!r1.converged) {
@@ -518,7 +513,7 @@ nlohmann::json Simulation::run() {
                            st.output});
     if (full_fsi)
       row.insert(row.end(), {integrals.fluid, prm_.get_real("valve/elasticity") * integrals.elastic, integrals.mass,
-                             last_forcing_, last_fluid_per_velocity_});  // ode_elastic = gamma E [N] (pipeline/README.md)
+                             last_forcing_, last_fluid_per_velocity_, static_cast<double>(last_x1_iterations_)});  // ode_elastic = gamma E [N] (pipeline/README.md)
     output_->monitor_row(columns, row);
     total.assembly += st.assembly;
     total.level_set += st.level_set;

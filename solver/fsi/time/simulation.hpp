@@ -97,6 +97,7 @@ class Simulation {
   Vec x_older_ = nullptr;      // x^(n-1), for the extrapolated initial guess
   Vec b1_ = nullptr, x1_ = nullptr;  // implicit coupling: A x1 = b1, the response to c' = 1
   double last_forcing_ = 0, last_fluid_per_velocity_ = 0;  // monitor (implicit coupling)
+  int last_x1_iterations_ = 0;
   bool have_older_ = false;    // false on a run's first step and after a checkpoint
   riis::ValveState valve_;
   mutable std::vector<ValvePoint> valve_points_;
