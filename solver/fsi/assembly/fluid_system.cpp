@@ -112,11 +112,14 @@ void FluidSystem::assemble_valve_velocity_rhs(Vec previous, const kernels::Fluid
   PULMO_PETSC(VecGhostRestoreLocalForm(b1, &local));
   PULMO_PETSC(VecGhostUpdateBegin(b1, ADD_VALUES, SCATTER_REVERSE));
   PULMO_PETSC(VecGhostUpdateEnd(b1, ADD_VALUES, SCATTER_REVERSE));
+  zero_dirichlet_rows(b1);
+}
+
+void FluidSystem::zero_dirichlet_rows(Vec v) const {
   const std::vector<PetscScalar> zeros(dirichlet_rows_.size(), 0.0);
-  PULMO_PETSC(VecSetValues(b1, static_cast<PetscInt>(zeros.size()), dirichlet_rows_.data(), zeros.data(),
-                           INSERT_VALUES));
-  PULMO_PETSC(VecAssemblyBegin(b1));
-  PULMO_PETSC(VecAssemblyEnd(b1));
+  PULMO_PETSC(VecSetValues(v, static_cast<PetscInt>(zeros.size()), dirichlet_rows_.data(), zeros.data(), INSERT_VALUES));
+  PULMO_PETSC(VecAssemblyBegin(v));
+  PULMO_PETSC(VecAssemblyEnd(v));
 }
 
 namespace {

@@ -40,6 +40,8 @@ class FluidSystem {
   // assemble() of the step. Collective.
   void assemble_valve_velocity_rhs(Vec previous, const kernels::FluidCoefficients& k, const riis::ValveBand& band,
                                    Vec b1) const;
+  // Sets the Dirichlet rows of v (this system's layout) to 0. Collective.
+  void zero_dirichlet_rows(Vec v) const;
   Mat matrix() const { return matrix_; }
   Vec rhs() const { return rhs_; }
 

@@ -264,16 +264,17 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previ
   solve::LinearSolver::Result r1;
   r1.converged = true;
   const double drive = valve::implicit_valve_drive(dc_dt_previous, dt_, f);
-  const bool eta = band_->parameters().velocity_fraction > 0;
+  const bool eta = band_->parameters().velocity_fraction > 0 && motion_->leaflet_velocity_scale() > 0;
   if (eta && !valve::implicit_valve_stays_at_bound(valve_.c, drive)) {
     const double t0 = MPI_Wtime();
     system_->assemble_valve_velocity_rhs(x_prev_, coefficients_, *band_, b1_);
     assembly_s += MPI_Wtime() - t0;
     r1 = solver_->solve(system_->matrix(), b1_, x1_, false, prm_.get_real("valve/velocity solve tolerance"));
+    system_->zero_dirichlet_rows(x1_);  // a loose solve need not leave them at b1's 0
     f.fluid_per_velocity = valve_integrals(x1_).fluid;
   }
   valve_.dc_dt = valve::implicit_valve_velocity(valve_.c, dc_dt_previous, dt_, motion_->valve_damping(), f);
-  if (valve_.dc_dt != 0) {
+  if (valve_.dc_dt != 0 && eta) {
     PULMO_PETSC(VecAXPY(x_, valve_.dc_dt, x1_));
     band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c), valve_.dc_dt);
   }
@@ -283,7 +284,7 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previ
   return r1;
 }
 
-void Simulation::check_solution(long step, double t) {
+void Simulation::check_solution(long step, double t, const riis::ValveState& before) {
   // A collective decision: every rank learns the worst value and where it is, so all
   // ranks stop together and nobody waits in a collective call.
   const PetscScalar* x = nullptr;
@@ -316,7 +317,9 @@ void Simulation::check_solution(long step, double t) {
   auto s = checkpoint_state();
   s.step = step - 1;
   s.t = t - dt_;
-  s.c = valve_.c_previous;
+  s.c = before.c;  // the valve of step n-1 with its own velocity (the implicit step needs both)
+  s.dc_dt = before.dc_dt;
+  s.c_previous = before.c_previous;
   io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, s);
   std::swap(x_, x_prev_);
   throw NumericalError(fmt::format("step {} (t = {:.6g} s): {} at x = ({:.4g}, {:.4g}, {:.4g}) m (bound 'output/max "
@@ -443,16 +446,24 @@ nlohmann::json Simulation::run() {
     auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, preconditioner_due(n, last_its));
     st.setup = r.setup_s;
     st.solve = r.solve_s;
-    if (implicit && r.converged) {
-      const double t_ode = MPI_Wtime();
+    // A step stopped at the iteration limit is accepted with a warning (below) unless 'fail on
+    // no convergence' says otherwise: the valve couples on every accepted step.
+    const auto accepted = [&](const solve::LinearSolver::Result& res) {
+      return res.converged || (!fail_on_its && res.reason == "DIVERGED_ITS");
+    };
+    if (implicit && accepted(r)) {
+      const double t_ode = MPI_Wtime(), assembly_before = st.assembly;
       const auto r1 = couple_valve_velocity(before.dc_dt, integrals, st.assembly);
       last_x1_iterations_ = r1.iterations;
-      valve_ode_s += MPI_Wtime() - t_ode - r1.solve_s - r1.setup_s;
+      valve_ode_s += MPI_Wtime() - t_ode - r1.solve_s - r1.setup_s - (st.assembly - assembly_before);
       st.solve += r1.solve_s + r1.setup_s;
-      if (!r1.converged) {
+      if (!accepted(r1)) {
         r.converged = false;
         r.reason = "the valve-velocity solve x1: " + r1.reason;
-        r.iterations = r1.iterations;
+      } else if (!r1.converged) {
+        log::warning("step {} (t = {:.6g} s): the valve-velocity solve x1 stopped at its iteration limit ({} "
+                     "iterations)",
+                     n, t, r1.iterations);
       }
     }
     last_its = r.iterations;
@@ -465,7 +476,7 @@ nlohmann::json Simulation::run() {
     step_ = n;
     t_ = t;
     // Step 5: checks (collective), monitor, outputs.
-    check_solution(n, t);
+    check_solution(n, t, before);
     if (!r.converged) {
       if (fail_on_its || r.reason != "DIVERGED_ITS") {
         std::swap(x_, x_prev_);

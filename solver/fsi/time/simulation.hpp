@@ -70,7 +70,7 @@ class Simulation {
   // (iterations 0 when skipped); `integrals` gets F0 + c'^n F1, E and M.
   solve::LinearSolver::Result couple_valve_velocity(double dc_dt_previous, riis::ValveIntegrals& integrals,
                                                     double& assembly_s);
-  void check_solution(long step, double t);
+  void check_solution(long step, double t, const riis::ValveState& before);
   io::CheckpointState checkpoint_state() const;
   void write_outputs(long step, double t);
   // Whether step n rebuilds the preconditioner (linear solver/preconditioner rebuild *):

@@ -44,13 +44,13 @@ pair() {
   INITIAL_C=$4 fsi "$w/full-fsi" --set valve/motion=full-fsi ${BENCH_SET:+--set "$BENCH_SET"}
   # the table gives the surface's own opening: f c with f the Full FSI valve's open fraction
   # (the prescribed modes open fully), so that both runs move the same surface
-  python3 - "$w/full-fsi/monitor.csv" "$w/table.csv" "$open_fraction" "$4" <<'PY'
+  python3 - "$w/full-fsi/monitor.csv" "$w/table.csv" "$open_fraction" "$4" "$T0" <<'PY'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 f_open = float(sys.argv[3])
 with open(sys.argv[2], "w") as f:
     f.write("t,c\n")
-    f.write("0,%.17g\n" % (float(sys.argv[4]) * f_open))
+    f.write("%s,%.17g\n" % (sys.argv[5], float(sys.argv[4]) * f_open))
     for r in rows:
         f.write("%s,%.17g\n" % (r["t"], f_open * float(r["c"])))
 PY

@@ -48,7 +48,7 @@ run() {  # run NAME --set ... : one pulmo-fsi run, reused when it finished befor
   if [ -f "$out.failed" ] && [ "$(cat "$out.key" 2>/dev/null)" != "$key" ]; then rm -f "$out.failed"; fi
   # a run that stopped with an error is not retried (FULL_FSI_RETRY=1 does): its message stays
   if [ -f "$out.failed" ] && [ -z "${FULL_FSI_RETRY:-}" ]; then echo "full_fsi: $case $name failed before: $(cat "$out.failed")"; return; fi
-  rm -rf "$out" "$out.failed"
+  rm -rf "$out" "$out.failed" "$out-cont" "$out-cont.key" "$out-cont.failed"  # a continuation belongs to its run
   echo "full_fsi: $case $name ($(date +%H:%M:%S))"
   mpirun --oversubscribe -np "${FSI_RANKS:-2}" "$exe" --mesh "$inputs/hex.vtu" --valve "$inputs/valve.vtp" \
     --bc "$inputs/circulation/bc.csv" "${prm_args[@]}" --set "boundary conditions/pressure=$pressure" \
