@@ -34,15 +34,29 @@ FluidSystem::~FluidSystem() {
   VecDestroy(&rhs_);
 }
 
+namespace {
+// Zeroes the ghosted vector v (owned and ghost entries), lets add(b) add element
+// contributions into its local form b (local node-major indices, ghosts included), then sums
+// the ghosts' contributions into their owners (reverse scatter).
+template <class Add>
+void add_into_ghosted(Vec v, Add add) {
+  Vec local;
+  PULMO_PETSC(VecGhostGetLocalForm(v, &local));
+  PULMO_PETSC(VecSet(local, 0.0));
+  PetscScalar* b = nullptr;
+  PULMO_PETSC(VecGetArray(local, &b));
+  add(b);
+  PULMO_PETSC(VecRestoreArray(local, &b));
+  PULMO_PETSC(VecGhostRestoreLocalForm(v, &local));
+  PULMO_PETSC(VecGhostUpdateBegin(v, ADD_VALUES, SCATTER_REVERSE));
+  PULMO_PETSC(VecGhostUpdateEnd(v, ADD_VALUES, SCATTER_REVERSE));
+}
+}  // namespace
+
 void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficients& k,
                            const riis::ValveBand* band, Vec guess) {
   PULMO_PETSC(MatZeroEntries(matrix_));
-  Vec rhs_local;
-  PULMO_PETSC(VecGhostGetLocalForm(rhs_, &rhs_local));
-  PULMO_PETSC(VecSet(rhs_local, 0.0));
-  PetscScalar* b = nullptr;
-  PULMO_PETSC(VecGetArray(rhs_local, &b));
-  {
+  add_into_ghosted(rhs_, [&](PetscScalar* b) {
     dofs::GhostedArray prev(previous, true);
     add_cells(prev, k, band, b);
     // Neumann faces: traction -p n and backflow stabilisation.
@@ -61,11 +75,7 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
       for (int a = 0; a < 4; ++a)
         for (int i = 0; i < 4; ++i) b[4 * f.nodes[a] + i] += fs.rhs[4 * a + i];
     }
-  }
-  PULMO_PETSC(VecRestoreArray(rhs_local, &b));
-  PULMO_PETSC(VecGhostRestoreLocalForm(rhs_, &rhs_local));
-  PULMO_PETSC(VecGhostUpdateBegin(rhs_, ADD_VALUES, SCATTER_REVERSE));
-  PULMO_PETSC(VecGhostUpdateEnd(rhs_, ADD_VALUES, SCATTER_REVERSE));
+  });
   PULMO_PETSC(MatAssemblyBegin(matrix_, MAT_FINAL_ASSEMBLY));
   PULMO_PETSC(MatAssemblyEnd(matrix_, MAT_FINAL_ASSEMBLY));
   if (direct_insertion_ && block_offset_.empty()) build_insertion_map();
@@ -88,12 +98,7 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
 
 void FluidSystem::assemble_valve_velocity_rhs(Vec previous, const kernels::FluidCoefficients& k,
                                               const riis::ValveBand& band, Vec b1) const {
-  Vec local;
-  PULMO_PETSC(VecGhostGetLocalForm(b1, &local));
-  PULMO_PETSC(VecSet(local, 0.0));
-  PetscScalar* b = nullptr;
-  PULMO_PETSC(VecGetArray(local, &b));
-  {
+  add_into_ghosted(b1, [&](PetscScalar* b) {
     dofs::GhostedArray prev(previous, true);
     std::array<Vec3, 8> x, u;
     for (size_t c = 0; c < mesh_.cells.size(); ++c) {
@@ -107,11 +112,7 @@ void FluidSystem::assemble_valve_velocity_rhs(Vec previous, const kernels::Fluid
       for (int a = 0; a < 8; ++a)
         for (int i = 0; i < 4; ++i) b[4 * cell[a] + i] += rhs[4 * a + i];
     }
-  }
-  PULMO_PETSC(VecRestoreArray(local, &b));
-  PULMO_PETSC(VecGhostRestoreLocalForm(b1, &local));
-  PULMO_PETSC(VecGhostUpdateBegin(b1, ADD_VALUES, SCATTER_REVERSE));
-  PULMO_PETSC(VecGhostUpdateEnd(b1, ADD_VALUES, SCATTER_REVERSE));
+  });
   zero_dirichlet_rows(b1);
 }
 

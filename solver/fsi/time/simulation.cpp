@@ -284,6 +284,20 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previ
   return r1;
 }
 
+void Simulation::save_last_good_state(long step, double t_previous, const riis::ValveState& before) {
+  // Step n failed: x_prev_ holds x^{n-1}, `before` the valve of step n-1 with its own
+  // velocity (the implicit step restarts from both).
+  std::swap(x_, x_prev_);
+  auto s = checkpoint_state();
+  s.step = step - 1;
+  s.t = t_previous;
+  s.c = before.c;
+  s.dc_dt = before.dc_dt;
+  s.c_previous = before.c_previous;
+  io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, s);
+  std::swap(x_, x_prev_);
+}
+
 void Simulation::check_solution(long step, double t, const riis::ValveState& before) {
   // A collective decision: every rank learns the worst value and where it is, so all
   // ranks stop together and nobody waits in a collective call.
@@ -312,16 +326,7 @@ void Simulation::check_solution(long step, double t, const riis::ValveState& bef
   if (local_.rank == worst.rank && local_.n_owned > 0)
     for (int d = 0; d < 3; ++d) loc[d] = local_.points[where][d];
   MPI_Bcast(loc, 3, MPI_DOUBLE, worst.rank, comm_);
-  // Save the last good state (step n-1) before stopping.
-  std::swap(x_, x_prev_);
-  auto s = checkpoint_state();
-  s.step = step - 1;
-  s.t = t - dt_;
-  s.c = before.c;  // the valve of step n-1 with its own velocity (the implicit step needs both)
-  s.dc_dt = before.dc_dt;
-  s.c_previous = before.c_previous;
-  io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, s);
-  std::swap(x_, x_prev_);
+  save_last_good_state(step, t - dt_, before);
   throw NumericalError(fmt::format("step {} (t = {:.6g} s): {} at x = ({:.4g}, {:.4g}, {:.4g}) m (bound 'output/max "
                                    "velocity' = {} m/s); the last good state (step {}) is in {}/checkpoint",
                                    step, t, std::isfinite(worst.value) ? fmt::format("|u| = {:.4g} m/s", worst.value)
@@ -478,15 +483,8 @@ nlohmann::json Simulation::run() {
     // Step 5: checks (collective), monitor, outputs.
     check_solution(n, t, before);
     if (!r.converged) {
-      if (fail_on_its || r.reason != "DIVERGED_ITS") {
-        std::swap(x_, x_prev_);
-        auto s = checkpoint_state();
-        s.step = n - 1;
-        s.t = t_prev;
-        s.c = before.c;
-        s.dc_dt = before.dc_dt;
-        s.c_previous = before.c_previous;
-        io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, s);
+      if (!accepted(r)) {
+        save_last_good_state(n, t_prev, before);
         throw NumericalError(fmt::format("step {} (t = {:.6g} s): GMRES did not converge ({} after {} iterations); "
                                          "the last good state (step {}) is in {}/checkpoint",
                                          n, t, r.reason, r.iterations, n - 1, output_->folder()));

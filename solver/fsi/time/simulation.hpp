@@ -71,6 +71,9 @@ class Simulation {
   solve::LinearSolver::Result couple_valve_velocity(double dc_dt_previous, riis::ValveIntegrals& integrals,
                                                     double& assembly_s);
   void check_solution(long step, double t, const riis::ValveState& before);
+  // Writes x^{n-1} and the valve of step n-1 (`before`) to OUTPUT/checkpoint after step n
+  // failed, so that --restart resumes from the last good step.
+  void save_last_good_state(long step, double t_previous, const riis::ValveState& before);
   io::CheckpointState checkpoint_state() const;
   void write_outputs(long step, double t);
   // Whether step n rebuilds the preconditioner (linear solver/preconditioner rebuild *):
