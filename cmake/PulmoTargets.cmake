@@ -54,13 +54,18 @@ endfunction()
 set(PULMO_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;PULMO_BIN=${CMAKE_BINARY_DIR}/bin;PULMO_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 set(PULMO_MPIRUN ${MPIEXEC_PROGRAM} --oversubscribe)
 
-# pulmo_add_script_test(NAME n COMMAND ... LABELS ... [TIMEOUT s]): a shell-level test.
+# pulmo_add_script_test(NAME n COMMAND ... LABELS ... [TIMEOUT s] [SKIP_RETURN_CODE c]): a
+# shell-level test; a script that exits with c (77 by convention) is reported as skipped,
+# with the reason it printed.
 function(pulmo_add_script_test)
-  cmake_parse_arguments(A "" "NAME;TIMEOUT" "COMMAND;LABELS" ${ARGN})
+  cmake_parse_arguments(A "" "NAME;TIMEOUT;SKIP_RETURN_CODE" "COMMAND;LABELS" ${ARGN})
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 300)
   endif()
   add_test(NAME ${A_NAME} COMMAND ${A_COMMAND})
   set_tests_properties(${A_NAME} PROPERTIES LABELS "${A_LABELS}" TIMEOUT ${A_TIMEOUT}
     ENVIRONMENT "${PULMO_TEST_ENV}")
+  if(A_SKIP_RETURN_CODE)
+    set_tests_properties(${A_NAME} PROPERTIES SKIP_RETURN_CODE ${A_SKIP_RETURN_CODE})
+  endif()
 endfunction()

@@ -11,6 +11,7 @@ packages=(
   petsc-dev libopenmpi-dev openmpi-bin libhdf5-openmpi-dev
   libcli11-dev libfmt-dev nlohmann-json3-dev libmuparser-dev libgtest-dev
   gnuplot-nox xvfb xauth paraview python3-numpy python3-matplotlib python3-mpi4py python3-six
+  chromium
 )
 missing=()
 for p in "${packages[@]}"; do

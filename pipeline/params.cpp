@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -216,15 +217,20 @@ void Parameters::set_assignment(const std::string& assignment, const std::string
   set(trim(assignment.substr(0, eq)), assignment.substr(eq + 1), source);
 }
 
-void Parameters::read_file(const std::string& file) {
+namespace {
+
+std::string file_text(const std::string& file) {
   std::ifstream in(file);
   if (!in) throw InputError(fmt::format("parameter file '{}' cannot be opened", file));
   std::stringstream text;
   text << in.rdbuf();
-  read_string(text.str(), file);
+  return text.str();
 }
 
-void Parameters::read_string(const std::string& text, const std::string& source) {
+// The one .prm syntax reader: calls assign(path, value, "source:line") for every 'set'
+// line, in order, with the path of its enclosing subsections.
+void parse_prm(const std::string& text, const std::string& source,
+               const std::function<void(const std::string&, const std::string&, const std::string&)>& assign) {
   std::vector<std::string> sections;
   std::istringstream in(text);
   std::string raw;
@@ -247,7 +253,7 @@ void Parameters::read_string(const std::string& text, const std::string& source)
       std::string path;
       for (const auto& s : sections) path += s + "/";
       path += trim(line.substr(3, eq - 3));
-      set(path, line.substr(eq + 1), where);
+      assign(path, line.substr(eq + 1), where);
     } else {
       throw InputError(fmt::format("{}: cannot read '{}' (expected 'subsection NAME', "
                                    "'set key = value' or 'end')", where, line));
@@ -256,6 +262,24 @@ void Parameters::read_string(const std::string& text, const std::string& source)
   if (!sections.empty())
     throw InputError(fmt::format("{}: subsection '{}' is never closed with 'end'", source,
                                  sections.back()));
+}
+
+}  // namespace
+
+void Parameters::read_file(const std::string& file) { read_string(file_text(file), file); }
+
+void Parameters::read_string(const std::string& text, const std::string& source) {
+  parse_prm(text, source, [this](const std::string& path, const std::string& value, const std::string& where) {
+    set(path, value, where);
+  });
+}
+
+std::map<std::string, PrmEntry> read_prm_entries(const std::string& file) {
+  std::map<std::string, PrmEntry> out;
+  parse_prm(file_text(file), file, [&out](const std::string& path, const std::string& value, const std::string& where) {
+    out[path] = {trim(value), where};
+  });
+  return out;
 }
 
 const ParamDecl& Parameters::decl_of(const std::string& path, ParamKind kind) const {
@@ -306,6 +330,36 @@ std::array<double, 3> Parameters::get_point(const std::string& path) const {
 }
 
 bool Parameters::was_set(const std::string& path) const { return set_from_.count(path) > 0; }
+
+namespace {
+// Whether two values of a declared kind mean the same ("1e-4" and "0.0001" do).
+bool same_value(const ParamDecl& d, const std::string& a, const std::string& b) {
+  if (d.kind != ParamKind::real && d.kind != ParamKind::real_list) return trim(a) == trim(b);
+  const auto xs = split(a, ','), ys = split(b, ',');
+  if (xs.size() != ys.size()) return trim(a).empty() && trim(b).empty();
+  for (size_t i = 0; i < xs.size(); ++i) {
+    double x = 0, y = 0;
+    if (!parse_double(xs[i], x) || !parse_double(ys[i], y)) {
+      if (xs[i] != ys[i]) return false;
+    } else if (x != y) {
+      return false;
+    }
+  }
+  return true;
+}
+}  // namespace
+
+std::vector<Parameters::Change> Parameters::changes_from_defaults() const {
+  std::vector<Change> out;
+  for (const auto& d : decls_) {
+    const auto from = set_from_.find(d.path);
+    if (from == set_from_.end()) continue;
+    const std::string& value = values_.at(d.path);
+    if (same_value(d, value, validated(d, d.default_value, d.path))) continue;
+    out.push_back({d.path, value, d.default_value, from->second});
+  }
+  return out;
+}
 bool Parameters::has(const std::string& path) const { return index_.count(path) > 0; }
 
 std::string Parameters::to_prm(const std::string& header, bool defaults_only) const {

@@ -66,6 +66,12 @@ class Parameters {
   std::vector<double> get_real_list(const std::string& path) const;
   std::array<double, 3> get_point(const std::string& path) const;
   bool was_set(const std::string& path) const;  // by a file or --set, not the default
+  // Every key whose value differs from its declared default (numbers compared as numbers),
+  // in declaration order, with where it was set: what a report shows first.
+  struct Change {
+    std::string path, value, default_value, from;
+  };
+  std::vector<Change> changes_from_defaults() const;
   bool has(const std::string& path) const;
 
   // The whole set as a .prm file: declaration order, grouped by subsection, each key with
@@ -85,6 +91,18 @@ class Parameters {
   std::map<std::string, std::string> values_;
   std::map<std::string, std::string> set_from_;
 };
+
+// One assignment of a .prm file read with no declarations.
+struct PrmEntry {
+  std::string value;  // trimmed, as written
+  std::string where;  // "file:line"
+};
+// The assignments of a .prm file by path ("subsection/.../key"), subsections honoured, a
+// later assignment of a key winning; no declarations, so no key is refused. For reading
+// what another stage wrote (its <output>.used.prm); a stage's own input goes through
+// Parameters, whose declarations check every key. InputError for a file that cannot be
+// opened or a line that is not .prm syntax.
+std::map<std::string, PrmEntry> read_prm_entries(const std::string& file);
 
 // Levenshtein distance, for "did you mean" suggestions.
 size_t edit_distance(const std::string& a, const std::string& b);

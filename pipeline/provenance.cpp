@@ -26,6 +26,7 @@ nlohmann::json provenance_json(const Provenance& p) {
                            {"sha256", sha256_of_file(in)}});
   }
   j["parameters"] = p.used_prm;
+  j["parameters_changed"] = p.changed;
   j["facts"] = p.extra;
   return j;
 }

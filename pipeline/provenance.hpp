@@ -16,6 +16,8 @@ struct Provenance {
   std::string used_prm;  // Parameters::to_prm of the resolved set
   std::vector<std::string> inputs;  // files read; hashed when written
   nlohmann::json extra = nlohmann::json::object();  // stage-specific facts (length unit, ...)
+  // The parameters whose value differs from the stage's defaults: [{key, value, default, from}].
+  nlohmann::json changed = nlohmann::json::array();
 };
 
 nlohmann::json provenance_json(const Provenance& p);

@@ -158,6 +158,8 @@ Provenance Stage::provenance() const {
     if (!path->empty()) p.inputs.push_back(*path);
   for (const auto& f : extra_inputs_) p.inputs.push_back(f);
   p.extra = facts_;
+  for (const auto& c : params_.changes_from_defaults())
+    p.changed.push_back({{"key", c.path}, {"value", c.value}, {"default", c.default_value}, {"from", c.from}});
   return p;
 }
 

@@ -183,7 +183,7 @@ $(abspath $(RUNS))/calibrate/calibration.json: $(TOP)/data/circulation/pulmo-the
 	$(call say,calibrate: 0D parameters against the pulmo-thesis targets)
 	$(BIN)/pulmo-circulation --preset regazzoni2020 --calibrate $< -o $(dir $@)
 
-# Full FSI valve calibration (issue 8, thesis 4.4; solver/fsi/valve/calibrate/README.md): a
+# Full FSI valve calibration (thesis 4.4; solver/fsi/valve/calibrate/README.md): a
 # proxy search, then resumable 3D runs in RUN/calibrate-valve (each evaluation a folder,
 # reused when its summary.json exists). The second patient keeps beta, s, eta of the first:
 #   make calibrate-valve CASE=data/cases/patient-a CALIBRATE_FLAGS="--from runs/patient-b/demo/calibrate-valve/calibration.json"

@@ -22,7 +22,7 @@ struct PlotSpec {
 };
 
 // Runs gnuplot in `folder` on a generated script (kept beside the PNG as .gp, rerunnable
-// from that folder). InputError when gnuplot is missing; InternalError when it fails.
+// from that folder), through pipeline/gnuplot. InputError when gnuplot is missing or fails.
 void plot_png(const PlotSpec& spec);
 
 }  // namespace pulmo::post

@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
+#include <memory>
 #include <sstream>
 
 #include <Eigen/Dense>
@@ -17,7 +17,6 @@
 #include <vtkDoubleArray.h>
 #include <vtkPointData.h>
 #include <vtkPolyData.h>
-#include <vtkSphereSource.h>
 #include <vtkStaticCellLocator.h>
 #include <vtkUnstructuredGrid.h>
 
@@ -31,6 +30,7 @@
 #include "pipeline/xdmf.hpp"
 #include "postprocess/post/boundary.hpp"
 #include "postprocess/post/kinematics.hpp"
+#include "postprocess/post/landmarks.hpp"
 #include "postprocess/post/plots.hpp"
 #include "postprocess/post/probes.hpp"
 #include "postprocess/post/render.hpp"
@@ -91,17 +91,6 @@ void declare_post_parameters(Parameters& p) {
 
 namespace {
 
-std::string fmt_point(const Vec3& x) { return fmt::format("({:.5g}, {:.5g}, {:.5g})", x[0], x[1], x[2]); }
-
-Vec3 normalised(Vec3 v, const std::string& what) {
-  const double l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-  require_input(l > 0, what + " is the zero vector");
-  for (double& x : v) x /= l;
-  return v;
-}
-
-Vec3 along(const Vec3& c, const Vec3& n, double s) { return {c[0] + s * n[0], c[1] + s * n[1], c[2] + s * n[2]}; }
-
 // Output steps to process: steps/interval and steps/stride.
 std::vector<size_t> select_steps(const RunFolder& run, const Parameters& p) {
   const auto& steps = run.steps();
@@ -153,21 +142,29 @@ std::vector<size_t> select_image_steps(const RunFolder& run, const std::vector<s
   return out;
 }
 
+// A number the solver ran with, from RUN/fsi.used.prm (read by path, subsections
+// honoured); `from` names where it came from. NaN when the file or the key is absent.
+double solver_setting(const RunFolder& run, const std::string& key, std::string& from) {
+  const std::string used = run.file("fsi.used.prm");
+  if (!fs::exists(used)) return std::nan("");
+  const auto entries = read_prm_entries(used);
+  const auto it = entries.find(key);
+  if (it == entries.end()) return std::nan("");
+  char* end = nullptr;
+  const double v = std::strtod(it->second.value.c_str(), &end);
+  require_input(end && *end == '\0', fmt::format("{}: '{}' = '{}' is not a number", it->second.where, key,
+                                                 it->second.value));
+  from = fmt::format("'{}' of {}", key, it->second.where);
+  return v;
+}
+
 double viscosity_of(const Parameters& p, const RunFolder& run, json& facts) {
   double mu = p.get_real("physics/viscosity");
   std::string from = p.was_set("physics/viscosity") ? "the parameter physics/viscosity" : "the default";
-  const std::string used = run.file("fsi.used.prm");
-  if (!p.was_set("physics/viscosity") && fs::exists(used)) {
-    std::istringstream in(read_text_file(used));
-    std::string line;
-    const std::regex key(R"(^\s*set\s+(dynamic_)?viscosity\s*=\s*([-+0-9.eE]+))");
-    std::smatch m;
-    while (std::getline(in, line))
-      if (std::regex_search(line, m, key)) {
-        mu = std::stod(m[2]);
-        from = used;
-        break;
-      }
+  if (!p.was_set("physics/viscosity")) {
+    std::string solver_from;
+    const double solver_mu = solver_setting(run, "physics/viscosity", solver_from);
+    if (!std::isnan(solver_mu)) mu = solver_mu, from = solver_from;
   }
   require_input(mu > 0 && std::isfinite(mu), fmt::format("viscosity {} Pa s from {} is not positive", mu, from));
   log::info("viscosity mu = {} Pa s (from {})", mu, from);
@@ -179,21 +176,9 @@ double viscosity_of(const Parameters& p, const RunFolder& run, json& facts) {
 // eps of the run's resistive layer: the parameter, else RUN/fsi.used.prm, else the thesis value.
 double half_thickness_of(const Parameters& p, const RunFolder& run) {
   if (p.get_real("valve_band/half_thickness") > 0) return p.get_real("valve_band/half_thickness");
-  const std::string used = run.file("fsi.used.prm");
-  double eps = 2.5e-3;
   std::string from = "the default (thesis 4.1)";
-  if (fs::exists(used)) {
-    std::istringstream in(read_text_file(used));
-    std::string line;
-    const std::regex key(R"(^\s*set\s+half thickness\s*=\s*([-+0-9.eE]+))");
-    std::smatch m;
-    while (std::getline(in, line))
-      if (std::regex_search(line, m, key)) {
-        eps = std::stod(m[1]);
-        from = used;
-        break;
-      }
-  }
+  double eps = solver_setting(run, "valve/half thickness", from);
+  if (std::isnan(eps)) eps = 2.5e-3;
   require_input(eps > 0 && std::isfinite(eps), fmt::format("valve half thickness {} m from {} is not positive", eps, from));
   log::info("valve band: eps = {} m (from {})", eps, from);
   return eps;
@@ -208,79 +193,6 @@ vtkSmartPointer<vtkPolyData> step_valves(const RunFolder& run, size_t step) {
   append->Update();
   vtkSmartPointer<vtkPolyData> out = append->GetOutput();
   return out;
-}
-
-struct Landmarks {
-  ValveFrame valve;
-  std::string valve_source;
-  Sphere upstream, downstream, bifurcation;
-  std::string bifurcation_source;
-  Vec3 slice_origin{};
-  double slice_radius = 0;
-};
-
-Landmarks place_landmarks(const Parameters& p, const RunFolder& run, const std::vector<size_t>& steps,
-                          const BoundaryFaces& faces, const BoundaryIntegrator& integrator) {
-  Landmarks L;
-  std::string valve_file;
-  for (size_t s : steps)
-    if (!(valve_file = run.valve_file(s)).empty()) break;
-  if (!valve_file.empty()) {
-    auto valve = read_surface(valve_file);
-    L.valve = valve_frame(valve, valve_file);
-    L.valve_source = valve_file;
-  }
-  const bool given = !p.get_real_list("valve/centre").empty();
-  if (given) {
-    L.valve.centre = p.get_point("valve/centre");
-    L.valve_source = "parameters";
-  }
-  if (!p.get_real_list("valve/normal").empty()) L.valve.normal = normalised(p.get_point("valve/normal"), "valve/normal");
-  if (p.get_real("valve/radius") > 0) L.valve.radius = p.get_real("valve/radius");
-  require_input(!valve_file.empty() || (given && !p.get_real_list("valve/normal").empty() && L.valve.radius > 0),
-                fmt::format("run folder '{}' holds no valve-NNNNNN.vtp for the processed steps: give valve/centre, "
-                            "valve/normal and valve/radius",
-                            run.folder()));
-  const double R = L.valve.radius;
-  require_input(R > 0, "the valve radius is zero: give valve/radius");
-  const double offset = p.get_real("control_volumes/offset") > 0 ? p.get_real("control_volumes/offset") : R;
-  const double radius = p.get_real("control_volumes/radius") > 0 ? p.get_real("control_volumes/radius") : 0.4 * R;
-  L.upstream = {p.get_real_list("control_volumes/upstream_centre").empty()
-                    ? along(L.valve.centre, L.valve.normal, -offset)
-                    : p.get_point("control_volumes/upstream_centre"),
-                radius};
-  L.downstream = {p.get_real_list("control_volumes/downstream_centre").empty()
-                      ? along(L.valve.centre, L.valve.normal, offset)
-                      : p.get_point("control_volumes/downstream_centre"),
-                  radius};
-  const double slice_offset = p.get_real("slice/offset") > 0 ? p.get_real("slice/offset") : 0.5 * R;
-  L.slice_origin = along(L.valve.centre, L.valve.normal, -slice_offset);
-  L.slice_radius = p.get_real("slice/radius") > 0 ? p.get_real("slice/radius") : 1.5 * R;
-  if (!p.get_real_list("bifurcation/centre").empty()) {
-    L.bifurcation.centre = p.get_point("bifurcation/centre");
-    L.bifurcation_source = "parameters";
-    L.bifurcation.radius = p.get_real("bifurcation/radius");
-    require_input(L.bifurcation.radius > 0, "bifurcation/centre is given: give bifurcation/radius too");
-  } else {
-    std::vector<long long> inlet;
-    std::vector<std::pair<double, std::vector<long long>>> outlets;
-    for (int t : faces.tag_set()) {
-      std::vector<long long> nodes;
-      for (size_t f = 0; f < faces.quads.size(); ++f)
-        if (faces.tags[f] == t) nodes.insert(nodes.end(), faces.quads[f].begin(), faces.quads[f].end());
-      if (t == 2) inlet = nodes;
-      if (t >= 3) outlets.push_back({integrator.area(t), nodes});
-    }
-    require_input(!inlet.empty(), "the mesh has no inlet (CellEntityIds 2): give bifurcation/centre");
-    std::sort(outlets.begin(), outlets.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-    std::vector<std::vector<long long>> ends;
-    for (auto& o : outlets) ends.push_back(o.second);
-    const auto b = find_bifurcation(run.points(), run.hexes(), inlet, ends, integrator.nodes());
-    L.bifurcation.centre = b.centre;
-    L.bifurcation.radius = p.get_real("bifurcation/radius") > 0 ? p.get_real("bifurcation/radius") : 0.5 * b.wall_distance;
-    L.bifurcation_source = "automatic (Fermat-Steiner point of inlet and two largest outlets)";
-  }
-  return L;
 }
 
 std::vector<double> speed_of(const std::vector<double>& u) {
@@ -319,29 +231,6 @@ Vec3 viewing_normal(const std::vector<double>& P, const Vec3& valve_axis, Vec3& 
   return {w[0], w[1], w[2]};
 }
 
-vtkSmartPointer<vtkPolyData> landmark_spheres(const Landmarks& L) {
-  auto append = vtkSmartPointer<vtkAppendPolyData>::New();
-  int id = 0;
-  for (const Sphere* s : {&L.upstream, &L.downstream, &L.bifurcation}) {
-    auto src = vtkSmartPointer<vtkSphereSource>::New();
-    src->SetCenter(s->centre[0], s->centre[1], s->centre[2]);
-    src->SetRadius(s->radius);
-    src->SetThetaResolution(24);
-    src->SetPhiResolution(16);
-    src->Update();
-    auto poly = vtkSmartPointer<vtkPolyData>::New();
-    poly->ShallowCopy(src->GetOutput());
-    poly->GetPointData()->Initialize();
-    std::vector<double> tag(poly->GetNumberOfPoints(), id++);
-    poly->GetPointData()->AddArray(point_array("LandmarkId", 1, tag));
-    append->AddInputData(poly);
-  }
-  append->Update();
-  auto out = vtkSmartPointer<vtkPolyData>::New();
-  out->ShallowCopy(append->GetOutput());
-  set_length_unit(out, "m");
-  return out;
-}
 
 std::string final_name_busy(const std::string& out) {
   if (!fs::exists(out)) return "";
@@ -452,334 +341,493 @@ std::vector<PlotEntry> write_plots(const fs::path& tmp, const StepTables& t, con
   return plots;
 }
 
-}  // namespace
+// ---- The steps of postprocess_run, in order ----
 
-json postprocess_run(const Parameters& p, const PostPaths& paths, const ProvenanceHooks& hooks) {
-  json facts = json::object();
+// The run folder, the solver's mesh and its boundary faces; the files read go into the
+// provenance.
+struct RunInput {
+  RunFolder run;
+  std::string mesh_file;
+  BoundaryFaces faces;
+};
+
+RunInput open_run(const PostPaths& paths, const ProvenanceHooks& hooks) {
   RunFolder run(paths.run);
-  const std::string mesh_file = resolve_mesh_file(paths.mesh, run);
+  std::string mesh_file = resolve_mesh_file(paths.mesh, run);
   log::info("run folder {}: {} output steps in [{}, {}] s, {} points, {} hexahedra; mesh {}", run.folder(),
             run.steps().size(), run.steps().front().t, run.steps().back().t, run.n_points(), run.n_cells(), mesh_file);
-  const BoundaryFaces faces = read_boundary_faces(mesh_file, run);
+  BoundaryFaces faces = read_boundary_faces(mesh_file, run);
   if (hooks.add_input) {
     hooks.add_input(mesh_file);
     for (const char* f : {"fields.xdmf", "fields-mesh.h5", "monitor.csv", "summary.json", "fsi.used.prm"})
       if (fs::exists(run.file(f))) hooks.add_input(run.file(f));
   }
   log::info("length unit: metres (the run folder is SI; {} matches its points)", mesh_file);
-  const auto steps = select_steps(run, p);
-  const bool images = p.get_bool("images/enabled");
-  const auto image_steps = images ? select_image_steps(run, steps, p) : std::vector<size_t>{};
+  return {std::move(run), std::move(mesh_file), std::move(faces)};
+}
+
+// Refusals before any work: images without a display, an output name taken by something else.
+void check_output_and_display(const PostPaths& paths, bool images) {
   const char* display = std::getenv("DISPLAY");
   require_input(!images || (display && *display),
                 "images need an X display and none is set (pulmo-post runs itself under xvfb-run when it is "
                 "installed): install the Debian package 'xvfb', or set images/enabled = false");
   const std::string out_issue = final_name_busy(paths.out);
   require_input(out_issue.empty(), fmt::format("output folder '{}': {}", paths.out, out_issue));
-  const double mu = viscosity_of(p, run, facts);
+}
 
-  // Geometry-only set-up, once.
-  const BoundaryIntegrator integrator(run.points(), faces);
-  const WallSurface wall = make_wall_surface(run.points(), faces, integrator);
-  const NodalGradient nodal(run.points(), run.hexes());
-  const bool fit = p.get_text("wss/gradient") == "quadratic_fit";
-  std::unique_ptr<QuadraticFitGradient> boundary_fit;
-  if (fit) {
+// What depends on the mesh only, built once: boundary integrals, the wall surface, the
+// nodal and the boundary gradient recoveries.
+struct MeshTools {
+  BoundaryIntegrator integrator;
+  WallSurface wall;
+  NodalGradient nodal;
+  std::unique_ptr<QuadraticFitGradient> boundary_fit;  // null for wss/gradient = element
+
+  MeshTools(const RunFolder& run, const BoundaryFaces& faces, const Parameters& p)
+      : integrator(run.points(), faces),
+        wall(make_wall_surface(run.points(), faces, integrator)),
+        nodal(run.points(), run.hexes()) {
+    if (p.get_text("wss/gradient") != "quadratic_fit") return;
     boundary_fit = std::make_unique<QuadraticFitGradient>(run.points(), run.hexes(), integrator.nodes());
     if (boundary_fit->linear_fallbacks())
       log::warning("{} boundary points have too few neighbours for a quadratic fit: linear fit there",
                    boundary_fit->linear_fallbacks());
   }
-  const Landmarks L = place_landmarks(p, run, steps, faces, integrator);
-  auto grid = run.grid();
-  auto locator = vtkSmartPointer<vtkStaticCellLocator>::New();
-  locator->SetDataSet(grid);
-  locator->BuildLocator();
-  const double max_out = p.get_real("control_volumes/max_outside_fraction");
-  const SphereMean cv_up(grid, locator, L.upstream, max_out, "upstream control volume");
-  const SphereMean cv_down(grid, locator, L.downstream, max_out, "downstream control volume");
-  const SphereMean cv_bif(grid, locator, L.bifurcation, max_out, "bifurcation sphere");
-  const SliceMax slice(run.points(), run.hexes(), L.slice_origin, L.valve.normal, L.slice_radius, "velocity slice");
-  // The valve band probe is an add-on: a geometry it cannot place its lines in (no valve
-  // files, lines outside the domain) is reported and skipped, not fatal.
-  std::unique_ptr<ValveBandProbe> band_probe;
-  if (p.get_bool("valve_band/enabled")) {
-    vtkSmartPointer<vtkPolyData> first_valve;
-    for (size_t s : steps)
-      if ((first_valve = step_valves(run, s))) break;
-    if (!first_valve) {
-      log::warning("valve band: the run has no valve-NNNNNN.vtp for the processed steps; skipped");
-    } else {
-      ValveBandSettings vb;
-      vb.half_thickness = half_thickness_of(p, run);
-      vb.cell_size = p.get_real("valve_band/cell_size");
-      const double cv_offset = p.get_real("control_volumes/offset");
-      vb.half_length = p.get_real("valve_band/half_length") > 0 ? p.get_real("valve_band/half_length")
-                       : cv_offset > 0                          ? cv_offset
-                                                                : L.valve.radius;
-      vb.radii = p.get_real_list("valve_band/radii");
-      vb.azimuths = static_cast<int>(p.get_int("valve_band/azimuths"));
-      require_input(!vb.radii.empty(), "valve_band/radii is empty: give fractions of the valve radius, e.g. '0.2, 0.45, 0.7'");
-      for (double r : vb.radii)
-        require_input(r >= 0 && r < 1, fmt::format("valve_band/radii: {} is not a fraction of the valve radius in [0, 1)", r));
-      try {  // bad parameters stop above; a geometry the lines do not fit is only reported
-        band_probe = std::make_unique<ValveBandProbe>(grid, locator, L.valve, vb, first_valve, "valve band");
-        log::info("valve band: {} lines of half length {:.4g} m, eps = {:.4g} m, h = {:.4g} m, band |phi| <= {:.4g} m",
-                  band_probe->line_count(), vb.half_length, vb.half_thickness, band_probe->cell_size(),
-                  band_probe->band());
-      } catch (const InputError& e) {
-        log::warning("valve band skipped: {}", e.what());
-      }
-    }
-  }
-  log::info("valve centre {} m, axis {}, radius {:.4g} m (from {})", fmt_point(L.valve.centre), fmt_point(L.valve.normal),
-            L.valve.radius, L.valve_source);
-  log::info("control volumes: upstream {} m, downstream {} m, radius {:.4g} m", fmt_point(L.upstream.centre),
-            fmt_point(L.downstream.centre), L.upstream.radius);
-  log::info("bifurcation sphere {} m, radius {:.4g} m ({})", fmt_point(L.bifurcation.centre), L.bifurcation.radius,
-            L.bifurcation_source);
-
-  // Everything is written into a hidden sibling folder, renamed at the end.
-  const fs::path final_out = fs::absolute(paths.out).lexically_normal();
-  const fs::path tmp = final_out.parent_path() / fmt::format(".{}.partial-{}", final_out.filename().string(), getpid());
-  fs::remove_all(tmp);
-  ensure_directory(tmp.string());
-  struct Cleanup {
-    fs::path dir;
-    bool keep = false;
-    ~Cleanup() {
-      std::error_code ec;
-      if (!keep) fs::remove_all(dir, ec);
-    }
-  } cleanup{tmp};
-  for (const char* sub : {"wall", "q", "plots", "images", "snapshots"}) ensure_directory((tmp / sub).string());
-
-  std::unique_ptr<XdmfWriter> volume;
-  if (p.get_bool("q_criterion/write_volume")) {
-    volume = std::make_unique<XdmfWriter>(MPI_COMM_SELF, tmp.string(), "volume");
-    volume->write_mesh({run.points(), run.hexes(), "Hexahedron", 8});
-  }
-
-  // Tables.
-  const auto tags = faces.tag_set();
-  std::vector<std::string> bcols{"t"};
-  for (int t : tags) bcols.push_back("Q_" + faces.name(t));
-  for (int t : tags) bcols.push_back("p_" + faces.name(t));
-  for (int t : tags)
-    for (const char* part : {"Fp", "Fv"})
-      for (const char* c : {"x", "y", "z"}) bcols.push_back(fmt::format("{}_{}_{}", part, faces.name(t), c));
-  Table boundaries(bcols);
-  Table cvs({"t", "p_upstream", "p_downstream", "p_jump", "p_inlet", "p_outlet", "dp_overall"});
-  Table bench({"t", "max_velocity_slice", "p_bifurcation"});
-  Table wss_stats({"t", "wss_mean", "wss_max", "q_max"});
-  Table band_table({"t", "dp_lines", "dp_band", "band_fraction", "band_fraction_min", "band_fraction_max", "lines"});
-  WallShearIndices indices(wall.nodes.size());
-  std::vector<std::pair<double, std::string>> wall_files, iso_files;
-  std::vector<ImageEntry> image_list;
-  std::unique_ptr<ImageRenderer> renderer;
-  Vec3 mesh_centre{};
-  const Vec3 view_normal = viewing_normal(run.points(), L.valve.normal, mesh_centre);
-  View view;
-  view.focal = mesh_centre;
-  view.normal = view_normal;
-  view.up = L.valve.normal;
-  if (images)
-    renderer = std::make_unique<ImageRenderer>(static_cast<int>(p.get_int("images/width")),
-                                               static_cast<int>(p.get_int("images/height")));
-  const double q_level = p.get_real("q_criterion/level");
-  std::vector<double> grad, bgrad;
-  log::Progress progress("postprocessing steps", static_cast<long>(steps.size()));
-  for (size_t s : steps) {
-    const RunStep& step = run.steps()[s];
-    const StepFields f = run.read_fields(s);
-    nodal.compute(f.velocity.data(), 3, grad);
-    const auto q = q_criterion_field(grad);
-    const auto speed = speed_of(f.velocity);
-    if (fit) {
+  // grad u at the boundary points: the fit's, else the nodal gradient's there.
+  void boundary_gradient(const StepFields& f, const std::vector<double>& grad, std::vector<double>& bgrad) const {
+    if (boundary_fit) {
       boundary_fit->compute(f.velocity.data(), bgrad);
-    } else {
-      bgrad.resize(integrator.nodes().size() * 9);
-      for (size_t k = 0; k < integrator.nodes().size(); ++k)
-        std::copy_n(&grad[9 * integrator.nodes()[k]], 9, &bgrad[9 * k]);
+      return;
     }
-    if (volume) volume->write_step(step.t, step.index, {{"Q", 1, false, q}, {"velocity_magnitude", 1, false, speed}});
-
-    // Q isosurface coloured by |u|.
-    auto g = vtkSmartPointer<vtkUnstructuredGrid>::New();
-    g->ShallowCopy(grid);
-    g->GetPointData()->AddArray(point_array("velocity", 3, f.velocity));
-    g->GetPointData()->AddArray(point_array("pressure", 1, f.pressure));
-    g->GetPointData()->AddArray(point_array("velocity_magnitude", 1, speed));
-    g->GetPointData()->AddArray(point_array("Q", 1, q));
-    auto contour = vtkSmartPointer<vtkContourFilter>::New();
-    contour->SetInputData(g);
-    contour->SetInputArrayToProcess(0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS, "Q");
-    contour->SetValue(0, q_level);
-    contour->ComputeNormalsOff();
-    contour->Update();
-    auto iso = vtkSmartPointer<vtkPolyData>::New();
-    iso->ShallowCopy(contour->GetOutput());
-    iso->GetPointData()->RemoveArray("pressure");
-    set_length_unit(iso, "m");
-    const std::string iso_name = fmt::format("q/q-isosurface-{:06d}.vtp", step.index);
-    write_vtk_xml(iso, (tmp / iso_name).string());
-    iso_files.push_back({step.t, iso_name});
-
-    // Wall shear stress.
-    const auto tau = wall_shear_stress(wall, integrator, bgrad, mu);
-    indices.add(step.t, tau);
-    auto wall_step = vtkSmartPointer<vtkPolyData>::New();
-    wall_step->ShallowCopy(wall.surface);
-    wall_step->GetPointData()->AddArray(point_array("WSS", 3, tau));
-    const auto wss_mag = speed_of(tau);
-    wall_step->GetPointData()->AddArray(point_array("WSS_magnitude", 1, wss_mag));
-    set_length_unit(wall_step, "m");
-    const std::string wall_name = fmt::format("wall/wss-{:06d}.vtp", step.index);
-    write_vtk_xml(wall_step, (tmp / wall_name).string());
-    wall_files.push_back({step.t, wall_name});
-    double wmean = 0, wmax = 0;
-    for (double v : wss_mag) wmean += v / wss_mag.size(), wmax = std::max(wmax, v);
-    wss_stats.add_row({step.t, wmean, wmax, *std::max_element(q.begin(), q.end())});
-
-    // Boundary integrals.
-    const auto Q = integrator.flow_rates(f.velocity);
-    const auto pm = integrator.mean_pressures(f.pressure);
-    const auto F = integrator.forces(f.pressure, bgrad, mu);
-    std::vector<double> row{step.t};
-    for (int t : tags) row.push_back(Q.at(t));
-    for (int t : tags) row.push_back(pm.at(t));
-    for (int t : tags) {
-      for (double v : F.at(t).pressure) row.push_back(v);
-      for (double v : F.at(t).viscous) row.push_back(v);
-    }
-    boundaries.add_row(row);
-    double p_out = 0, a_out = 0;
-    for (int t : tags)
-      if (t >= 3) p_out += pm.at(t) * integrator.area(t), a_out += integrator.area(t);
-    const double p_in = pm.count(2) ? pm.at(2) : std::nan("");
-    p_out = a_out > 0 ? p_out / a_out : std::nan("");
-    const double up = cv_up.mean(f.pressure), down = cv_down.mean(f.pressure);
-    cvs.add_row({step.t, up, down, up - down, p_in, p_out, p_in - p_out});
-    bench.add_row({step.t, slice.max_speed(f.velocity), cv_bif.mean(f.pressure)});
-    if (band_probe) {
-      const auto valves = step_valves(run, s);
-      const ValveBandResult b = valves ? band_probe->evaluate(f.pressure, valves) : ValveBandResult{};
-      const double nan = std::nan("");
-      if (valves)
-        band_table.add_row({step.t, b.dp_total, b.dp_band, b.fraction, b.fraction_min, b.fraction_max,
-                            static_cast<double>(b.lines)});
-      else
-        band_table.add_row({step.t, nan, nan, nan, nan, nan, 0});
-    }
-
-    if (std::find(image_steps.begin(), image_steps.end(), s) != image_steps.end()) {
-      const std::string snap = fmt::format("snapshots/fields-{:06d}.vtu", step.index);
-      set_length_unit(g, "m");
-      write_vtk_xml(g, (tmp / snap).string());
-      vtkSmartPointer<vtkPolyData> valve;  // every valve of the step, in one surface
-      if (const auto vfs = run.valve_files(s); !vfs.empty()) {
-        auto append = vtkSmartPointer<vtkAppendPolyData>::New();
-        for (const auto& vf : vfs) append->AddInputData(read_surface(vf));
-        append->Update();
-        valve = append->GetOutput();
-      }
-      const auto made = render_step_images(*renderer, L, view, static_cast<int>(p.get_int("images/streamline_seeds")),
-                                           q_level, {g, wall.surface, wall_step, iso, valve}, step, tmp);
-      image_list.insert(image_list.end(), made.begin(), made.end());
-    }
-    progress.step();
+    bgrad.resize(integrator.nodes().size() * 9);
+    for (size_t k = 0; k < integrator.nodes().size(); ++k) std::copy_n(&grad[9 * integrator.nodes()[k]], 9, &bgrad[9 * k]);
   }
-  progress.finish();
+};
 
-  // Time-averaged wall indices.
-  std::vector<double> tawss, osi, rrt, mean_vec;
-  indices.result(tawss, osi, rrt, mean_vec);
+// The valve band probe is an add-on: a geometry it cannot place its lines in (no valve
+// files, lines outside the domain) is reported and skipped, not fatal.
+std::unique_ptr<ValveBandProbe> make_band_probe(const Parameters& p, const RunFolder& run,
+                                                const std::vector<size_t>& steps, const Landmarks& L,
+                                                vtkUnstructuredGrid* grid, vtkStaticCellLocator* locator) {
+  if (!p.get_bool("valve_band/enabled")) return nullptr;
+  std::vector<std::string> first_valve;
+  for (size_t s : steps)
+    if (!(first_valve = run.valve_files(s)).empty()) break;
+  if (first_valve.empty()) {
+    log::warning("valve band: the run has no valve-NNNNNN.vtp for the processed steps; skipped");
+    return nullptr;
+  }
+  ValveBandSettings vb;
+  vb.half_thickness = half_thickness_of(p, run);
+  vb.cell_size = p.get_real("valve_band/cell_size");
+  const double cv_offset = p.get_real("control_volumes/offset");
+  vb.half_length = p.get_real("valve_band/half_length") > 0 ? p.get_real("valve_band/half_length")
+                   : cv_offset > 0                          ? cv_offset
+                                                            : L.valve.radius;
+  vb.radii = p.get_real_list("valve_band/radii");
+  vb.azimuths = static_cast<int>(p.get_int("valve_band/azimuths"));
+  require_input(!vb.radii.empty(), "valve_band/radii is empty: give fractions of the valve radius, e.g. '0.2, 0.45, 0.7'");
+  for (double r : vb.radii)
+    require_input(r >= 0 && r < 1, fmt::format("valve_band/radii: {} is not a fraction of the valve radius in [0, 1)", r));
+  try {  // bad parameters stop above; a geometry the lines do not fit is only reported
+    auto probe = std::make_unique<ValveBandProbe>(grid, locator, L.valve, vb, StepValves(first_valve), "valve band");
+    log::info("valve band: {} lines of half length {:.4g} m, eps = {:.4g} m, h = {:.4g} m, band |phi| <= {:.4g} m",
+              probe->line_count(), vb.half_length, vb.half_thickness, probe->cell_size(), probe->band());
+    return probe;
+  } catch (const InputError& e) {
+    log::warning("valve band skipped: {}", e.what());
+    return nullptr;
+  }
+}
+
+// The probes of thesis 4.3-4.4, placed once: control volumes, the slice, the bifurcation
+// sphere and the valve band.
+struct Probes {
+  Landmarks landmarks;
+  vtkSmartPointer<vtkUnstructuredGrid> grid;
+  vtkSmartPointer<vtkStaticCellLocator> locator;
+  std::unique_ptr<SphereMean> upstream, downstream, bifurcation;
+  std::unique_ptr<SliceMax> slice;
+  std::unique_ptr<ValveBandProbe> band;
+};
+
+Probes place_probes(const Parameters& p, const RunInput& in, const std::vector<size_t>& steps, const MeshTools& tools) {
+  Probes pr;
+  pr.landmarks = place_landmarks(p, in.run, steps, in.faces, tools.integrator);
+  const Landmarks& L = pr.landmarks;
+  pr.grid = in.run.grid();
+  pr.locator = vtkSmartPointer<vtkStaticCellLocator>::New();
+  pr.locator->SetDataSet(pr.grid);
+  pr.locator->BuildLocator();
+  const double max_out = p.get_real("control_volumes/max_outside_fraction");
+  pr.upstream = std::make_unique<SphereMean>(pr.grid, pr.locator, L.upstream, max_out, "upstream control volume");
+  pr.downstream = std::make_unique<SphereMean>(pr.grid, pr.locator, L.downstream, max_out, "downstream control volume");
+  pr.bifurcation = std::make_unique<SphereMean>(pr.grid, pr.locator, L.bifurcation, max_out, "bifurcation sphere");
+  pr.slice = std::make_unique<SliceMax>(in.run.points(), in.run.hexes(), L.slice_origin, L.valve.normal, L.slice_radius,
+                                        "velocity slice");
+  pr.band = make_band_probe(p, in.run, steps, L, pr.grid, pr.locator);
+  log_landmarks(L);
+  return pr;
+}
+
+// Everything is written into a hidden sibling of the output folder and renamed onto it at
+// the end, so a failed run leaves no partial output where a reader would look.
+class StagingFolder {
+ public:
+  explicit StagingFolder(const std::string& out)
+      : final_(fs::absolute(out).lexically_normal()),
+        tmp_(final_.parent_path() / fmt::format(".{}.partial-{}", final_.filename().string(), getpid())) {
+    fs::remove_all(tmp_);
+    ensure_directory(tmp_.string());
+    for (const char* sub : {"wall", "q", "plots", "images", "snapshots"}) ensure_directory((tmp_ / sub).string());
+  }
+  ~StagingFolder() {
+    std::error_code ec;
+    if (!committed_) fs::remove_all(tmp_, ec);
+  }
+  const fs::path& path() const { return tmp_; }
+  const fs::path& final_path() const { return final_; }
+  // All written: replace the final folder in one rename.
+  void commit() {
+    if (fs::exists(final_)) fs::remove_all(final_);
+    fs::rename(tmp_, final_);
+    committed_ = true;
+  }
+
+ private:
+  fs::path final_, tmp_;
+  bool committed_ = false;
+};
+
+// The per-step tables (CSV) and series (.pvd) the loop fills.
+struct StepRecords {
+  Table boundaries, cvs, bench, wss_stats, band;
+  WallShearIndices indices;
+  std::vector<std::pair<double, std::string>> wall_files, iso_files;
+  std::vector<ImageEntry> images;
+
+  StepRecords(const BoundaryFaces& faces, size_t wall_nodes)
+      : boundaries(boundary_columns(faces)),
+        cvs({"t", "p_upstream", "p_downstream", "p_jump", "p_inlet", "p_outlet", "dp_overall"}),
+        bench({"t", "max_velocity_slice", "p_bifurcation"}),
+        wss_stats({"t", "wss_mean", "wss_max", "q_max"}),
+        band({"t", "dp_lines", "dp_band", "band_fraction", "band_fraction_min", "band_fraction_max", "lines"}),
+        indices(wall_nodes) {}
+
+  static std::vector<std::string> boundary_columns(const BoundaryFaces& faces) {
+    const auto tags = faces.tag_set();
+    std::vector<std::string> c{"t"};
+    for (int t : tags) c.push_back("Q_" + faces.name(t));
+    for (int t : tags) c.push_back("p_" + faces.name(t));
+    for (int t : tags)
+      for (const char* part : {"Fp", "Fv"})
+        for (const char* d : {"x", "y", "z"}) c.push_back(fmt::format("{}_{}_{}", part, faces.name(t), d));
+    return c;
+  }
+};
+
+// How the images are drawn: the renderer, the camera, the steps that get images.
+struct ImageSetup {
+  std::unique_ptr<ImageRenderer> renderer;  // null: images off
+  View view;
+  std::vector<size_t> steps;
+  int seeds = 0;
+};
+
+ImageSetup image_setup(const Parameters& p, const RunFolder& run, const std::vector<size_t>& image_steps,
+                       const Landmarks& L) {
+  ImageSetup im;
+  Vec3 mesh_centre = Vec3::Zero();
+  const Vec3 view_normal = viewing_normal(run.points(), L.valve.normal, mesh_centre);
+  im.view.focal = mesh_centre;
+  im.view.normal = view_normal;
+  im.view.up = L.valve.normal;
+  im.steps = image_steps;
+  im.seeds = static_cast<int>(p.get_int("images/streamline_seeds"));
+  if (p.get_bool("images/enabled"))
+    im.renderer = std::make_unique<ImageRenderer>(static_cast<int>(p.get_int("images/width")),
+                                                  static_cast<int>(p.get_int("images/height")));
+  return im;
+}
+
+// What one step's work reads: the run, the mesh tools, the probes, the output folder.
+struct StepContext {
+  const RunFolder& run;
+  const BoundaryFaces& faces;
+  const MeshTools& tools;
+  const Probes& probes;
+  const fs::path& tmp;
+  double mu = 0, q_level = 0;
+};
+
+// The step's grid with velocity, pressure, |u| and Q, for the contour, the snapshot and
+// the images.
+vtkSmartPointer<vtkUnstructuredGrid> step_grid(const StepContext& c, const StepFields& f,
+                                               const std::vector<double>& speed, const std::vector<double>& q) {
+  auto g = vtkSmartPointer<vtkUnstructuredGrid>::New();
+  g->ShallowCopy(c.probes.grid);
+  g->GetPointData()->AddArray(point_array("velocity", 3, f.velocity));
+  g->GetPointData()->AddArray(point_array("pressure", 1, f.pressure));
+  g->GetPointData()->AddArray(point_array("velocity_magnitude", 1, speed));
+  g->GetPointData()->AddArray(point_array("Q", 1, q));
+  return g;
+}
+
+// Q isosurface coloured by |u| (q/q-isosurface-NNNNNN.vtp).
+vtkSmartPointer<vtkPolyData> write_q_isosurface(const StepContext& c, vtkUnstructuredGrid* g, const RunStep& step,
+                                                StepRecords& rec) {
+  auto contour = vtkSmartPointer<vtkContourFilter>::New();
+  contour->SetInputData(g);
+  contour->SetInputArrayToProcess(0, 0, 0, vtkDataObject::FIELD_ASSOCIATION_POINTS, "Q");
+  contour->SetValue(0, c.q_level);
+  contour->ComputeNormalsOff();
+  contour->Update();
+  auto iso = vtkSmartPointer<vtkPolyData>::New();
+  iso->ShallowCopy(contour->GetOutput());
+  iso->GetPointData()->RemoveArray("pressure");
+  set_length_unit(iso, "m");
+  const std::string iso_name = fmt::format("q/q-isosurface-{:06d}.vtp", step.index);
+  write_vtk_xml(iso, (c.tmp / iso_name).string());
+  rec.iso_files.push_back({step.t, iso_name});
+  return iso;
+}
+
+// Wall shear stress (wall/wss-NNNNNN.vtp), its time integrals and its statistics row.
+vtkSmartPointer<vtkPolyData> write_wall_shear_stress(const StepContext& c, const std::vector<double>& bgrad,
+                                                     const std::vector<double>& q, const RunStep& step,
+                                                     StepRecords& rec) {
+  const auto tau = wall_shear_stress(c.tools.wall, c.tools.integrator, bgrad, c.mu);
+  rec.indices.add(step.t, tau);
+  auto wall_step = vtkSmartPointer<vtkPolyData>::New();
+  wall_step->ShallowCopy(c.tools.wall.surface);
+  wall_step->GetPointData()->AddArray(point_array("WSS", 3, tau));
+  const auto wss_mag = speed_of(tau);
+  wall_step->GetPointData()->AddArray(point_array("WSS_magnitude", 1, wss_mag));
+  set_length_unit(wall_step, "m");
+  const std::string wall_name = fmt::format("wall/wss-{:06d}.vtp", step.index);
+  write_vtk_xml(wall_step, (c.tmp / wall_name).string());
+  rec.wall_files.push_back({step.t, wall_name});
+  double wmean = 0, wmax = 0;
+  for (double v : wss_mag) wmean += v / wss_mag.size(), wmax = std::max(wmax, v);
+  rec.wss_stats.add_row({step.t, wmean, wmax, *std::max_element(q.begin(), q.end())});
+  return wall_step;
+}
+
+// Flow rates, mean pressures and forces per boundary; the control-volume and benchmark rows.
+void add_boundary_rows(const StepContext& c, const StepFields& f, const std::vector<double>& bgrad, const RunStep& step,
+                       StepRecords& rec) {
+  const auto& I = c.tools.integrator;
+  const auto tags = c.faces.tag_set();
+  const auto Q = I.flow_rates(f.velocity);
+  const auto pm = I.mean_pressures(f.pressure);
+  const auto F = I.forces(f.pressure, bgrad, c.mu);
+  std::vector<double> row{step.t};
+  for (int t : tags) row.push_back(Q.at(t));
+  for (int t : tags) row.push_back(pm.at(t));
+  for (int t : tags) {
+    for (double v : F.at(t).pressure) row.push_back(v);
+    for (double v : F.at(t).viscous) row.push_back(v);
+  }
+  rec.boundaries.add_row(row);
+  double p_out = 0, a_out = 0;
+  for (int t : tags)
+    if (t >= 3) p_out += pm.at(t) * I.area(t), a_out += I.area(t);
+  const double p_in = pm.count(2) ? pm.at(2) : std::nan("");
+  p_out = a_out > 0 ? p_out / a_out : std::nan("");
+  const double up = c.probes.upstream->mean(f.pressure), down = c.probes.downstream->mean(f.pressure);
+  rec.cvs.add_row({step.t, up, down, up - down, p_in, p_out, p_in - p_out});
+  rec.bench.add_row({step.t, c.probes.slice->max_speed(f.velocity), c.probes.bifurcation->mean(f.pressure)});
+}
+
+// The share of the valve's pressure drop within its band (valve_band.csv); NaN for a step
+// without a valve surface.
+void add_band_row(const StepContext& c, const StepFields& f, size_t s, const RunStep& step, StepRecords& rec) {
+  if (!c.probes.band) return;
+  const auto files = c.run.valve_files(s);
+  const double nan = std::nan("");
+  if (files.empty()) {
+    rec.band.add_row({step.t, nan, nan, nan, nan, nan, 0});
+    return;
+  }
+  const ValveBandResult b = c.probes.band->evaluate(f.pressure, StepValves(files));
+  rec.band.add_row({step.t, b.dp_total, b.dp_band, b.fraction, b.fraction_min, b.fraction_max, static_cast<double>(b.lines)});
+}
+
+// The snapshot (snapshots/fields-NNNNNN.vtu) and the four images of an image step.
+void write_step_images(const StepContext& c, const ImageSetup& im, vtkUnstructuredGrid* g, vtkPolyData* wall_step,
+                       vtkPolyData* iso, size_t s, const RunStep& step, StepRecords& rec) {
+  const std::string snap = fmt::format("snapshots/fields-{:06d}.vtu", step.index);
+  set_length_unit(g, "m");
+  write_vtk_xml(g, (c.tmp / snap).string());
+  const vtkSmartPointer<vtkPolyData> valve = step_valves(c.run, s);  // every valve of the step, in one surface
+  const auto made = render_step_images(*im.renderer, c.probes.landmarks, im.view, im.seeds, c.q_level,
+                                       {g, c.tools.wall.surface, wall_step, iso, valve}, step, c.tmp);
+  rec.images.insert(rec.images.end(), made.begin(), made.end());
+}
+
+// One output step: every field derived from it, its table rows, its files and images.
+void process_step(const StepContext& c, const ImageSetup& im, XdmfWriter* volume, size_t s, StepRecords& rec) {
+  const RunStep& step = c.run.steps()[s];
+  const StepFields f = c.run.read_fields(s);
+  std::vector<double> grad, bgrad;
+  c.tools.nodal.compute(f.velocity.data(), 3, grad);
+  const auto q = q_criterion_field(grad);
+  const auto speed = speed_of(f.velocity);
+  c.tools.boundary_gradient(f, grad, bgrad);
+  if (volume) volume->write_step(step.t, step.index, {{"Q", 1, false, q}, {"velocity_magnitude", 1, false, speed}});
+  auto g = step_grid(c, f, speed, q);
+  const auto iso = write_q_isosurface(c, g, step, rec);
+  const auto wall_step = write_wall_shear_stress(c, bgrad, q, step, rec);
+  add_boundary_rows(c, f, bgrad, step, rec);
+  add_band_row(c, f, s, step, rec);
+  if (std::find(im.steps.begin(), im.steps.end(), s) != im.steps.end())
+    write_step_images(c, im, g, wall_step, iso, s, step, rec);
+}
+
+// TAWSS, OSI, RRT over the processed interval (wall/wall-indices.vtp and their images).
+struct WallIndexResult {
+  std::vector<double> tawss, osi;
+  bool whole_cycle = false;
+};
+
+WallIndexResult write_wall_indices(const Parameters& p, const StepContext& c, const ImageSetup& im,
+                                   const StepRecords& rec) {
+  WallIndexResult w;
+  std::vector<double> rrt, mean_vec;
+  rec.indices.result(w.tawss, w.osi, rrt, mean_vec);
   auto wall_idx = vtkSmartPointer<vtkPolyData>::New();
-  wall_idx->ShallowCopy(wall.surface);
-  wall_idx->GetPointData()->AddArray(point_array("TAWSS", 1, tawss));
-  wall_idx->GetPointData()->AddArray(point_array("OSI", 1, osi));
+  wall_idx->ShallowCopy(c.tools.wall.surface);
+  wall_idx->GetPointData()->AddArray(point_array("TAWSS", 1, w.tawss));
+  wall_idx->GetPointData()->AddArray(point_array("OSI", 1, w.osi));
   wall_idx->GetPointData()->AddArray(point_array("RRT", 1, rrt));
   wall_idx->GetPointData()->AddArray(point_array("WSS_time_average", 3, mean_vec));
   set_length_unit(wall_idx, "m");
-  write_vtk_xml(wall_idx, (tmp / "wall/wall-indices.vtp").string());
+  write_vtk_xml(wall_idx, (c.tmp / "wall/wall-indices.vtp").string());
   const double period = p.get_real("wss/period");
-  const bool whole_cycle = period > 0 && indices.interval() >= period * (1 - 1e-6);
-  if (!whole_cycle)
+  w.whole_cycle = period > 0 && rec.indices.interval() >= period * (1 - 1e-6);
+  if (!w.whole_cycle)
     log::warning("TAWSS, OSI and RRT average over [{}, {}] s, shorter than the period {} s: partial-cycle indices",
-                 indices.first_time(), indices.last_time(), period);
-  if (images) {
-    renderer->surface(wall_idx, "TAWSS", "TAWSS [Pa]", view, "time-averaged WSS", (tmp / "images/tawss.png").string());
-    renderer->surface(wall_idx, "OSI", "OSI", view, "oscillatory shear index", (tmp / "images/osi.png").string());
+                 rec.indices.first_time(), rec.indices.last_time(), period);
+  if (im.renderer) {
+    im.renderer->surface(wall_idx, "TAWSS", "TAWSS [Pa]", im.view, "time-averaged WSS",
+                         (c.tmp / "images/tawss.png").string());
+    im.renderer->surface(wall_idx, "OSI", "OSI", im.view, "oscillatory shear index", (c.tmp / "images/osi.png").string());
   }
-  write_pvd((tmp / "wss.pvd").string(), wall_files);
-  write_pvd((tmp / "q-isosurface.pvd").string(), iso_files);
-  write_vtk_xml(landmark_spheres(L), (tmp / "landmarks.vtp").string());
+  return w;
+}
 
-  write_csv(boundaries, (tmp / "boundaries.csv").string());
-  write_csv(cvs, (tmp / "control_volumes.csv").string());
-  write_csv(bench, (tmp / "benchmarks.csv").string());
-  write_csv(wss_stats, (tmp / "wss.csv").string());
-  if (band_probe) write_csv(band_table, (tmp / "valve_band.csv").string());
-  const StepTables tables{boundaries, cvs, bench, wss_stats};
+// The series indices, the landmark spheres and the CSV tables.
+void write_step_tables(const StepContext& c, const StepRecords& rec) {
+  write_pvd((c.tmp / "wss.pvd").string(), rec.wall_files);
+  write_pvd((c.tmp / "q-isosurface.pvd").string(), rec.iso_files);
+  write_vtk_xml(landmark_spheres(c.probes.landmarks), (c.tmp / "landmarks.vtp").string());
+  write_csv(rec.boundaries, (c.tmp / "boundaries.csv").string());
+  write_csv(rec.cvs, (c.tmp / "control_volumes.csv").string());
+  write_csv(rec.bench, (c.tmp / "benchmarks.csv").string());
+  write_csv(rec.wss_stats, (c.tmp / "wss.csv").string());
+  if (c.probes.band) write_csv(rec.band, (c.tmp / "valve_band.csv").string());
+}
 
-  // Solver outputs shown as the solver computed them.
-  Table monitor;
+// Solver outputs shown as the solver computed them: monitor.csv copied (null when absent),
+// the valve events of summary.json as valve_events.csv.
+struct SolverRecords {
+  std::unique_ptr<Table> monitor;
+  json summary = json::object();
+  std::vector<ValveEvent> events;
+};
+
+SolverRecords copy_solver_records(const RunFolder& run, const fs::path& tmp) {
+  SolverRecords r;
   const std::string monitor_file = run.file("monitor.csv");
-  const bool have_monitor = fs::exists(monitor_file);
-  if (have_monitor) {
-    monitor = read_csv(monitor_file);
-    write_csv(monitor, (tmp / "monitor.csv").string());
+  if (fs::exists(monitor_file)) {
+    r.monitor = std::make_unique<Table>(read_csv(monitor_file));
+    write_csv(*r.monitor, (tmp / "monitor.csv").string());
   } else {
     log::warning("run folder has no monitor.csv: no c(t) or fluid stress jump plots");
   }
-  json summary_json = json::object();
-  const auto events = read_valve_events(run.file("summary.json"), summary_json);
-  {
-    std::string csv = "kind,start,end,jump_at_start_Pa\n";
-    for (const auto& e : events) csv += fmt::format("{},{:.17g},{:.17g},{:.17g}\n", e.kind, e.start, e.end, e.jump_at_start_Pa);
-    write_text_file((tmp / "valve_events.csv").string(), csv);
-  }
+  r.events = read_valve_events(run.file("summary.json"), r.summary);
+  std::string csv = "kind,start,end,jump_at_start_Pa\n";
+  for (const auto& e : r.events) csv += fmt::format("{},{:.17g},{:.17g},{:.17g}\n", e.kind, e.start, e.end, e.jump_at_start_Pa);
+  write_text_file((tmp / "valve_events.csv").string(), csv);
+  return r;
+}
 
-  const auto plots = write_plots(tmp, tables, faces, have_monitor ? &monitor : nullptr);
+json vector_json(const Vec3& v) { return json::array({v[0], v[1], v[2]}); }
 
-  // Run-level results.
+// POST/post.json: where each quantity was taken and the run-level results.
+json run_result(const Parameters& p, const RunInput& in, const Probes& pr, const StepRecords& rec,
+                const WallIndexResult& w, size_t steps, double mu) {
+  const Landmarks& L = pr.landmarks;
   json result;
   result["unit"] = "SI";
-  result["run"] = run.folder();
-  result["mesh"] = fs::absolute(mesh_file).string();
-  result["steps_processed"] = steps.size();
-  result["interval"] = {indices.first_time(), indices.last_time()};
-  result["whole_cycle"] = whole_cycle;
+  result["run"] = in.run.folder();
+  result["mesh"] = fs::absolute(in.mesh_file).string();
+  result["steps_processed"] = steps;
+  result["interval"] = {rec.indices.first_time(), rec.indices.last_time()};
+  result["whole_cycle"] = w.whole_cycle;
   result["viscosity_Pa_s"] = mu;
-  result["valve"] = {{"centre", L.valve.centre}, {"normal", L.valve.normal}, {"radius", L.valve.radius},
-                     {"source", L.valve_source}};
-  result["control_volumes"] = {{"upstream", L.upstream.centre}, {"downstream", L.downstream.centre},
+  result["valve"] = {{"centre", vector_json(L.valve.centre)}, {"normal", vector_json(L.valve.normal)},
+                     {"radius", L.valve.radius}, {"source", L.valve_source}};
+  result["control_volumes"] = {{"upstream", vector_json(L.upstream.centre)},
+                               {"downstream", vector_json(L.downstream.centre)},
                                {"radius", L.upstream.radius},
-                               {"outside_fraction", {cv_up.outside_fraction(), cv_down.outside_fraction()}}};
-  result["slice"] = {{"origin", L.slice_origin}, {"normal", L.valve.normal}, {"radius", L.slice_radius},
-                     {"cut_points", slice.cut_points()}};
-  result["bifurcation"] = {{"centre", L.bifurcation.centre}, {"radius", L.bifurcation.radius},
-                           {"source", L.bifurcation_source}, {"outside_fraction", cv_bif.outside_fraction()}};
-  if (band_probe)
-    result["valve_band"] = {{"half_thickness", band_probe->band() - band_probe->cell_size()},
-                            {"cell_size", band_probe->cell_size()},
-                            {"band", band_probe->band()},
-                            {"lines", band_probe->line_count()},
-                            {"half_length", band_probe->half_length()},
+                               {"outside_fraction", {pr.upstream->outside_fraction(), pr.downstream->outside_fraction()}}};
+  result["slice"] = {{"origin", vector_json(L.slice_origin)}, {"normal", vector_json(L.valve.normal)},
+                     {"radius", L.slice_radius}, {"cut_points", pr.slice->cut_points()}};
+  result["bifurcation"] = {{"centre", vector_json(L.bifurcation.centre)}, {"radius", L.bifurcation.radius},
+                           {"source", L.bifurcation_source}, {"outside_fraction", pr.bifurcation->outside_fraction()}};
+  if (pr.band)
+    result["valve_band"] = {{"half_thickness", pr.band->band() - pr.band->cell_size()},
+                            {"cell_size", pr.band->cell_size()},
+                            {"band", pr.band->band()},
+                            {"lines", pr.band->line_count()},
+                            {"half_length", pr.band->half_length()},
                             {"radii", p.get_real_list("valve_band/radii")},
                             {"azimuths", p.get_int("valve_band/azimuths")}};
-  result["q_level"] = q_level;
+  result["q_level"] = p.get_real("q_criterion/level");
   result["wss_gradient"] = p.get_text("wss/gradient");
-  const auto& mv = bench.column("max_velocity_slice");
-  const auto& pj = cvs.column("p_jump");
+  const auto& mv = rec.bench.column("max_velocity_slice");
+  const auto& pj = rec.cvs.column("p_jump");
   result["max_velocity_slice_peak"] = *std::max_element(mv.begin(), mv.end());
   result["p_jump_peak"] = *std::max_element(pj.begin(), pj.end());
   double tawss_mean = 0;
-  for (double v : tawss) tawss_mean += v / tawss.size();
+  for (double v : w.tawss) tawss_mean += v / w.tawss.size();
   result["tawss_mean"] = tawss_mean;
-  result["osi_max"] = *std::max_element(osi.begin(), osi.end());
-  write_text_file((tmp / "post.json").string(), result.dump(2) + "\n");
+  result["osi_max"] = *std::max_element(w.osi.begin(), w.osi.end());
+  return result;
+}
 
+// Time average of a column over the processed steps (trapezoidal; the value for one step).
+double time_mean(const std::vector<double>& t, const std::vector<double>& v) {
+  if (t.size() == 1 || t.back() == t.front()) return v.front();
+  double sum = 0;
+  for (size_t k = 0; k + 1 < t.size(); ++k) sum += 0.5 * (v[k] + v[k + 1]) * (t[k + 1] - t[k]);
+  return sum / (t.back() - t.front());
+}
+
+// Each open boundary's mean flow and pressure, and each outlet's share of the outflow.
+std::vector<BoundaryMean> boundary_means(const BoundaryFaces& faces, const Table& boundaries) {
+  std::vector<BoundaryMean> out;
+  const auto& t = boundaries.column("t");
+  double outflow = 0;
+  for (int tag : faces.tag_set()) {
+    if (tag < 2) continue;
+    const std::string name = faces.name(tag);
+    out.push_back({name, tag, time_mean(t, boundaries.column("Q_" + name)), time_mean(t, boundaries.column("p_" + name)),
+                   0});
+    if (tag >= 3) outflow += out.back().flow;
+  }
+  for (auto& b : out) b.share = outflow != 0 ? b.flow / outflow : std::nan("");
+  return out;
+}
+
+// report.html (and its sidecars) from the results, the solver's records and the images;
+// returns the number of images it shows.
+size_t write_report(const Parameters& p, const RunInput& in, const ProvenanceHooks& hooks, const json& result,
+                    SolverRecords& solver, const StepRecords& rec, std::vector<PlotEntry> plots, json& facts,
+                    const fs::path& tmp) {
+  const RunFolder& run = in.run;
   ReportInput rep;
   rep.case_name = p.get_text("report/case").empty() ? fs::path(run.folder()).filename().string() : p.get_text("report/case");
   rep.result = result;
@@ -796,24 +844,64 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
       log::warning("'{}' is not valid JSON; left out of the report", solver_prov);
     }
   }
-  rep.solver_summary = summary_json;
-  rep.events = events;
-  rep.plots = plots;
-  rep.images = image_list;
-  if (images) {
-    rep.images.push_back({indices.last_time(), "TAWSS", "images/tawss.png"});
-    rep.images.push_back({indices.last_time(), "OSI", "images/osi.png"});
+  rep.solver_summary = std::move(solver.summary);
+  rep.events = std::move(solver.events);
+  rep.plots = std::move(plots);
+  rep.images = rec.images;
+  rep.boundaries = boundary_means(in.faces, rec.boundaries);
+  if (p.get_bool("images/enabled")) {
+    rep.images.push_back({rec.indices.last_time(), "TAWSS", "images/tawss.png"});
+    rep.images.push_back({rec.indices.last_time(), "OSI", "images/osi.png"});
   }
-  rep.whole_cycle = whole_cycle;
-  rep.period = period;
+  rep.whole_cycle = result["whole_cycle"].get<bool>();
+  rep.period = p.get_real("wss/period");
   write_text_file((tmp / "report.html").string(), report_html(rep));
   if (hooks.write_sidecars) hooks.write_sidecars((tmp / "report.html").string());
+  return rep.images.size();
+}
 
-  // All written: replace the final folder in one rename.
-  if (fs::exists(final_out)) fs::remove_all(final_out);
-  fs::rename(tmp, final_out);
-  cleanup.keep = true;
-  log::info("wrote {} ({} steps, {} images, {} plots)", final_out.string(), steps.size(), rep.images.size(), plots.size());
+}  // namespace
+
+json postprocess_run(const Parameters& p, const PostPaths& paths, const ProvenanceHooks& hooks) {
+  json facts = json::object();
+  const RunInput in = open_run(paths, hooks);
+  const auto steps = select_steps(in.run, p);
+  const bool images = p.get_bool("images/enabled");
+  const auto image_steps = images ? select_image_steps(in.run, steps, p) : std::vector<size_t>{};
+  check_output_and_display(paths, images);
+  const double mu = viscosity_of(p, in.run, facts);
+  const MeshTools tools(in.run, in.faces, p);
+  const Probes probes = place_probes(p, in, steps, tools);
+
+  StagingFolder staging(paths.out);
+  const StepContext context{in.run, in.faces, tools, probes, staging.path(), mu, p.get_real("q_criterion/level")};
+  std::unique_ptr<XdmfWriter> volume;
+  if (p.get_bool("q_criterion/write_volume")) {
+    volume = std::make_unique<XdmfWriter>(MPI_COMM_SELF, staging.path().string(), "volume");
+    volume->write_mesh({in.run.points(), in.run.hexes(), "Hexahedron", 8});
+  }
+  StepRecords records(in.faces, tools.wall.nodes.size());
+  const ImageSetup image = image_setup(p, in.run, image_steps, probes.landmarks);
+  log::Progress progress("postprocessing steps", static_cast<long>(steps.size()));
+  for (size_t s : steps) {
+    process_step(context, image, volume.get(), s, records);
+    progress.step();
+  }
+  progress.finish();
+
+  const WallIndexResult wall = write_wall_indices(p, context, image, records);
+  write_step_tables(context, records);
+  SolverRecords solver = copy_solver_records(in.run, staging.path());
+  const StepTables tables{records.boundaries, records.cvs, records.bench, records.wss_stats};
+  auto plots = write_plots(staging.path(), tables, in.faces, solver.monitor.get());
+  const size_t plot_count = plots.size();
+  const json result = run_result(p, in, probes, records, wall, steps.size(), mu);
+  write_text_file((staging.path() / "post.json").string(), result.dump(2) + "\n");
+  const size_t image_count =
+      write_report(p, in, hooks, result, solver, records, std::move(plots), facts, staging.path());
+  staging.commit();
+  log::info("wrote {} ({} steps, {} images, {} plots)", staging.final_path().string(), steps.size(), image_count,
+            plot_count);
   return result;
 }
 

@@ -144,7 +144,7 @@ ValveFrame valve_frame(vtkPolyData* valve, const std::string& file) {
   require_input(valve && valve->GetNumberOfPolys() > 0, fmt::format("'{}': the valve surface has no triangles", file));
   ValveFrame f;
   double area = 0;
-  Vec3 tri_normal{0, 0, 0};
+  Vec3 tri_normal = Vec3::Zero();
   auto ids = vtkSmartPointer<vtkIdList>::New();
   for (vtkIdType c = 0; c < valve->GetNumberOfCells(); ++c) {
     valve->GetCellPoints(c, ids);
@@ -166,10 +166,10 @@ ValveFrame valve_frame(vtkPolyData* valve, const std::string& file) {
     }
   }
   require_input(area > 0, fmt::format("'{}': the valve surface has zero area", file));
-  for (double& x : f.centre) x /= area;
+  for (int d = 0; d < 3; ++d) f.centre[d] /= area;
   Vec3 n = tri_normal;
   if (vtkDataArray* normals = valve->GetPointData()->GetArray("Normals"); normals && normals->GetNumberOfComponents() == 3) {
-    n = {0, 0, 0};
+    n.setZero();
     for (vtkIdType p = 0; p < normals->GetNumberOfTuples(); ++p)
       for (int d = 0; d < 3; ++d) n[d] += normals->GetComponent(p, d);
   }
@@ -243,7 +243,7 @@ Bifurcation find_bifurcation(const std::vector<double>& P, const std::vector<lon
   // junction): among the points scoring within one inlet radius of it, take the one
   // farthest from the wall, the centre of the junction.
   double inlet_radius = 0;
-  std::array<double, 3> ic{0, 0, 0};
+  Vec3 ic = Vec3::Zero();
   for (long long p : inlet)
     for (int d = 0; d < 3; ++d) ic[d] += P[3 * p + d] / inlet.size();
   for (long long p : inlet)

@@ -2,10 +2,11 @@
 // control volumes, the maximum velocity magnitude on a slice, and the landmarks (valve
 // frame, bifurcation) that place them automatically.
 #pragma once
-#include <array>
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <vtkSmartPointer.h>
 
 class vtkUnstructuredGrid;
@@ -14,10 +15,10 @@ class vtkPolyData;
 
 namespace pulmo::post {
 
-using Vec3 = std::array<double, 3>;
+using Vec3 = Eigen::Vector3d;
 
 struct Sphere {
-  Vec3 centre{};
+  Vec3 centre = Vec3::Zero();
   double radius = 0;  // [m]
 };
 
@@ -61,7 +62,7 @@ class SliceMax {
 // (the Normals point array, or the area-weighted triangle normals), and radius (largest
 // distance of a valve point from the axis through the centroid).
 struct ValveFrame {
-  Vec3 centre{}, normal{};
+  Vec3 centre = Vec3::Zero(), normal = Vec3::Zero();
   double radius = 0;
 };
 ValveFrame valve_frame(vtkPolyData* valve, const std::string& file);
@@ -75,7 +76,7 @@ ValveFrame valve_frame(vtkPolyData* valve, const std::string& file);
 // it with its distance to the nearest boundary point, wall or cap (for a default sphere
 // radius). "Farthest from the wall" above means from any boundary point too.
 struct Bifurcation {
-  Vec3 centre{};
+  Vec3 centre = Vec3::Zero();
   double wall_distance = 0;  // to the nearest boundary point [m]
 };
 Bifurcation find_bifurcation(const std::vector<double>& points, const std::vector<long long>& hexes,

@@ -155,9 +155,9 @@ void snapshot(vtkRenderWindow* window, vtkRenderer* renderer, const View& view, 
 
 }  // namespace
 
-void ImageRenderer::slice(vtkUnstructuredGrid* grid, vtkPolyData* wall, const std::array<double, 3>& origin,
-                          const std::array<double, 3>& normal, const std::string& field, const std::string& label,
-                          int seeds, const std::array<double, 3>& seed_origin, const std::array<double, 3>& seed_normal,
+void ImageRenderer::slice(vtkUnstructuredGrid* grid, vtkPolyData* wall, const Vec3& origin, const Vec3& normal,
+                          const std::string& field, const std::string& label, int seeds, const Vec3& seed_origin,
+                          const Vec3& seed_normal,
                           double seed_radius, const View& view, const std::string& title, const std::string& png) {
   vtkDataArray* s = scalar_for(grid, field);
   auto plane = Ptr<vtkPlane>::New();
@@ -176,14 +176,9 @@ void ImageRenderer::slice(vtkUnstructuredGrid* grid, vtkPolyData* wall, const st
   if (seeds > 0) {
     // Seeds on a polar grid over the disc.
     auto pts = Ptr<vtkPoints>::New();
-    std::array<double, 3> e1{1, 0, 0};
-    if (std::abs(seed_normal[0]) > 0.9) e1 = {0, 1, 0};
-    std::array<double, 3> a{seed_normal[1] * e1[2] - seed_normal[2] * e1[1], seed_normal[2] * e1[0] - seed_normal[0] * e1[2],
-                            seed_normal[0] * e1[1] - seed_normal[1] * e1[0]};
-    const double la = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-    for (double& x : a) x /= la;
-    const std::array<double, 3> b{seed_normal[1] * a[2] - seed_normal[2] * a[1], seed_normal[2] * a[0] - seed_normal[0] * a[2],
-                                  seed_normal[0] * a[1] - seed_normal[1] * a[0]};
+    const Vec3 e1 = std::abs(seed_normal[0]) > 0.9 ? Vec3::UnitY() : Vec3::UnitX();
+    const Vec3 a = seed_normal.cross(e1).normalized();
+    const Vec3 b = seed_normal.cross(a);
     const int rings = std::max(1, static_cast<int>(std::sqrt(seeds / 3.0)));
     for (int i = 1; i <= rings; ++i) {
       const double rr = seed_radius * i / (rings + 0.5);

@@ -2,9 +2,10 @@
 // through X: without a DISPLAY, pulmo-post re-executes itself under `xvfb-run -a`
 // (main.cpp), so these functions always have a (virtual) display.
 #pragma once
-#include <array>
 #include <memory>
 #include <string>
+
+#include "postprocess/post/probes.hpp"
 
 class vtkDataSet;
 class vtkPolyData;
@@ -13,7 +14,7 @@ class vtkUnstructuredGrid;
 namespace pulmo::post {
 
 struct View {
-  std::array<double, 3> focal{}, normal{0, 0, 1}, up{0, 1, 0};
+  Vec3 focal = Vec3::Zero(), normal = Vec3::UnitZ(), up = Vec3::UnitY();
   double distance = 1;  // camera distance from the focal point [m]
 };
 
@@ -24,9 +25,9 @@ class ImageRenderer {
   // `field` (point data, magnitude if a vector) on the plane (origin, normal) through the
   // grid, the wall drawn translucent; streamlines of `velocity` seeded on a disc
   // (seed_origin, seed_normal, seed_radius) when seeds > 0.
-  void slice(vtkUnstructuredGrid* grid, vtkPolyData* wall, const std::array<double, 3>& origin,
-             const std::array<double, 3>& normal, const std::string& field, const std::string& label,
-             int seeds, const std::array<double, 3>& seed_origin, const std::array<double, 3>& seed_normal,
+  void slice(vtkUnstructuredGrid* grid, vtkPolyData* wall, const Vec3& origin, const Vec3& normal,
+             const std::string& field, const std::string& label, int seeds, const Vec3& seed_origin,
+             const Vec3& seed_normal,
              double seed_radius, const View& view, const std::string& title, const std::string& png);
   // A point field on a surface (WSS on the wall).
   void surface(vtkPolyData* surface, const std::string& field, const std::string& label, const View& view,

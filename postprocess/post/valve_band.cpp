@@ -16,20 +16,16 @@
 
 #include "pipeline/errors.hpp"
 #include "pipeline/log.hpp"
+#include "pipeline/vtk_io.hpp"
 
 namespace pulmo::post {
 namespace {
 
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
 // Two unit vectors completing the unit `axis` to an orthonormal frame.
 std::pair<Vec3, Vec3> cross_section_basis(const Vec3& axis) {
-  const Vec3 t = std::abs(axis[0]) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
-  Vec3 e1{t[1] * axis[2] - t[2] * axis[1], t[2] * axis[0] - t[0] * axis[2], t[0] * axis[1] - t[1] * axis[0]};
-  const double l = std::sqrt(dot(e1, e1));
-  for (double& v : e1) v /= l;
-  const Vec3 e2{axis[1] * e1[2] - axis[2] * e1[1], axis[2] * e1[0] - axis[0] * e1[2], axis[0] * e1[1] - axis[1] * e1[0]};
-  return {e1, e2};
+  const Vec3 t = std::abs(axis[0]) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  const Vec3 e1 = t.cross(axis).normalized();
+  return {e1, axis.cross(e1)};
 }
 
 // Largest distance between two vertices of a cell (the h of the mesh reports).
@@ -62,7 +58,7 @@ double share_in_band(double a, double b, double band, double length) {
 }  // namespace
 
 ValveBandProbe::ValveBandProbe(vtkUnstructuredGrid* mesh, vtkStaticCellLocator* locator, const ValveFrame& valve,
-                               const ValveBandSettings& s, vtkPolyData* first_valve, const std::string& what)
+                               const ValveBandSettings& s, const StepValves& first_valve, const std::string& what)
     : settings_(s) {
   require_input(s.half_thickness > 0, fmt::format("{}: the valve half thickness must be positive", what));
   require_input(s.half_length > 0, fmt::format("{}: the line half length must be positive", what));
@@ -122,52 +118,38 @@ ValveBandProbe::ValveBandProbe(vtkUnstructuredGrid* mesh, vtkStaticCellLocator* 
   for (long long c : cells) h_ += cell_diameter(mesh, c) / static_cast<double>(cells.size());
 }
 
-std::vector<double> ValveBandProbe::phi_of(const Line& line, vtkPolyData* valve) const {
-  require_input(valve && valve->GetNumberOfCells() > 0, "valve band: the valve surface has no cells");
-  auto locator = vtkSmartPointer<vtkStaticCellLocator>::New();
-  locator->SetDataSet(valve);
-  locator->BuildLocator();
-  vtkDataArray* normals = valve->GetPointData()->GetArray("Normals");
-  if (normals && normals->GetNumberOfComponents() != 3) normals = nullptr;
-  auto gcell = vtkSmartPointer<vtkGenericCell>::New();
-  std::vector<double> phi(line.size());
-  for (size_t j = 0; j < line.size(); ++j) {
-    double x[3] = {line[j].x[0], line[j].x[1], line[j].x[2]}, y[3], d2 = 0, pc[3], w[16], dd = 0;
-    vtkIdType id = -1;
-    int sub = 0;
-    locator->FindClosestPoint(x, y, gcell, id, sub, d2);
-    // Normal at the closest point: the Normals interpolated there (the oriented,
-    // downstream normal), else the triangle's own normal.
-    Vec3 nrm{0, 0, 0};
-    vtkCell* c = valve->GetCell(id);
-    if (normals && c->GetNumberOfPoints() <= 16) {
-      double cp[3];
-      c->EvaluatePosition(y, cp, sub, pc, dd, w);
-      for (vtkIdType a = 0; a < c->GetNumberOfPoints(); ++a)
-        for (int d = 0; d < 3; ++d) nrm[d] += w[a] * normals->GetComponent(c->GetPointId(a), d);
-    } else {
-      double p0[3], p1[3], p2[3];
-      c->GetPoints()->GetPoint(0, p0);
-      c->GetPoints()->GetPoint(1, p1);
-      c->GetPoints()->GetPoint(2, p2);
-      const Vec3 u{p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]}, v{p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
-      nrm = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-    }
-    const Vec3 r{x[0] - y[0], x[1] - y[1], x[2] - y[2]};
-    const double dist = std::sqrt(d2);
-    phi[j] = dot(r, nrm) < 0 ? -dist : dist;
+StepValves::StepValves(const std::vector<std::string>& files) {
+  valve_geometry::ValveLevelSetOptions shape_only;
+  shape_only.curvature = false;  // the distance needs no curvature fit
+  for (const auto& f : files) {
+    const auto surface = valve_geometry::valve_surface_from_polydata(read_surface(f), f, false,
+                                                                    valve_geometry::ValveArrays::shape);
+    surfaces_.emplace_back(surface, shape_only);
   }
+}
+
+double StepValves::phi(const Vec3& x) const {
+  const Eigen::Vector3d p(x[0], x[1], x[2]);
+  double phi = std::numeric_limits<double>::quiet_NaN();
+  for (const auto& s : surfaces_) phi = valve_geometry::nearer_phi(phi, s.evaluate(p, 0.0).phi);
   return phi;
 }
 
-ValveBandResult ValveBandProbe::evaluate(const std::vector<double>& pressure, vtkPolyData* valve) const {
+std::vector<double> ValveBandProbe::phi_of(const Line& line, const StepValves& valves) {
+  require_input(!valves.empty(), "valve band: the step has no valve surface");
+  std::vector<double> phi(line.size());
+  for (size_t j = 0; j < line.size(); ++j) phi[j] = valves.phi(line[j].x);
+  return phi;
+}
+
+ValveBandResult ValveBandProbe::evaluate(const std::vector<double>& pressure, const StepValves& valves) const {
   ValveBandResult out;
   const double band = this->band(), ds = settings_.half_length / settings_.samples_per_half;
   double sum_total = 0, sum_band = 0;
   out.fraction_min = std::numeric_limits<double>::infinity();
   out.fraction_max = -std::numeric_limits<double>::infinity();
   for (const Line& line : lines_) {
-    const auto phi = phi_of(line, valve);
+    const auto phi = phi_of(line, valves);
     // Only a line that starts upstream and ends downstream of the leaflets, both ends
     // outside the band, measures the whole drop across it.
     if (!(phi.front() < -band && phi.back() > band)) continue;

@@ -1,4 +1,4 @@
-// Where the pressure drops across the valve (issue 7, Scenario Trial check "valve closed,
+// Where the pressure drops across the valve (Scenario Trial check "valve closed,
 // at least 90 % of the pressure drop lies within |phi| <= eps + h of the leaflets"): the
 // resistive layer of the RIIS method should carry the whole jump of a closed valve, and
 // the smearing of a mesh of size h widens it by about h.
@@ -7,18 +7,20 @@
 // lines at given fractions of the valve radius): each line runs from `half_length`
 // upstream to `half_length` downstream of the valve centre (cut at the mesh boundary),
 // its total drop is p(start) - p(end), its band drop the part of that accumulated on the
-// stretch where |phi| <= eps + h. phi is the signed distance to the step's valve surface
-// (model-notes 3: sign from the oriented normal at the closest point, so that it jumps
-// across the extension of a leaflet past its free edge), p and phi are sampled on points
-// `half_length / 100` apart, and a segment is split where the linear interpolant of phi
-// crosses +-(eps + h): a pressure linear along the line gives the exact band share.
+// stretch where |phi| <= eps + h. phi is the solver's own signed distance to the step's
+// valve surfaces (pipeline/valve: the sign from the oriented normal at the closest point,
+// with the free-edge rule, so that it jumps across the extension of a leaflet past its
+// free edge; with several surfaces the nearest one's), so the band measured here is the
+// band pulmo-fsi applied. p and phi are sampled on points `half_length / 100` apart, and a
+// segment is split where the linear interpolant of phi crosses +-(eps + h): a pressure
+// linear along the line gives the exact band share.
 #pragma once
 #include <string>
 #include <vector>
 
+#include "pipeline/valve/valve_geometry.hpp"
 #include "postprocess/post/probes.hpp"
 
-class vtkPolyData;
 class vtkStaticCellLocator;
 class vtkUnstructuredGrid;
 
@@ -41,15 +43,27 @@ struct ValveBandResult {
   int lines = 0;        // lines that cross the valve and leave the band at both ends
 };
 
+// One output step's valve surfaces (RUN/valve-NNNNNN*.vtp) as the solver's level sets.
+class StepValves {
+ public:
+  explicit StepValves(const std::vector<std::string>& files);
+  // The signed distance of the nearest surface [m] (pulmo-fsi's node phi at this point).
+  double phi(const Vec3& x) const;
+  bool empty() const { return surfaces_.empty(); }
+
+ private:
+  std::vector<valve_geometry::ValveLevelSet> surfaces_;
+};
+
 class ValveBandProbe {
  public:
-  // `first_valve` (a processed step's valve surface, normally the closed one) sets the
+  // `first_valve` (a processed step's valve surfaces, normally the closed ones) sets the
   // automatic cell size: the mean diameter (largest vertex distance) of the mesh cells
   // that hold a sample point within |phi| <= eps of it.
   ValveBandProbe(vtkUnstructuredGrid* mesh, vtkStaticCellLocator* locator, const ValveFrame& valve,
-                 const ValveBandSettings& settings, vtkPolyData* first_valve, const std::string& what);
-  // The drop of `pressure` (one value per mesh point) across the band of `valve`.
-  ValveBandResult evaluate(const std::vector<double>& pressure, vtkPolyData* valve) const;
+                 const ValveBandSettings& settings, const StepValves& first_valve, const std::string& what);
+  // The drop of `pressure` (one value per mesh point) across the band of `valves`.
+  ValveBandResult evaluate(const std::vector<double>& pressure, const StepValves& valves) const;
   double cell_size() const { return h_; }
   double band() const { return settings_.half_thickness + h_; }
   double half_length() const { return settings_.half_length; }
@@ -57,13 +71,13 @@ class ValveBandProbe {
 
  private:
   struct Sample {
-    Vec3 x{};
+    Vec3 x = Vec3::Zero();
     std::array<long long, 8> ids{};
     std::array<double, 8> w{};
     long long cell = -1;
   };
   using Line = std::vector<Sample>;  // upstream to downstream
-  std::vector<double> phi_of(const Line& line, vtkPolyData* valve) const;
+  static std::vector<double> phi_of(const Line& line, const StepValves& valves);
   ValveBandSettings settings_;
   std::vector<Line> lines_;
   double h_ = 0;

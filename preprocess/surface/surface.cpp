@@ -423,16 +423,12 @@ TriMesh remesh_checked(const TriMesh& capped, const RemeshOptions& options, cons
   }
 }
 
-}  // namespace
-
-SurfaceResult process_surface(vtkPolyData* input, const std::string& file, const SurfaceConfig& c) {
-  SurfaceResult res;
-  nlohmann::json& rep = res.report;
-  rep["unit"] = "m";
-  rep["input"] = file;
-  // Units first: every message below gives places in the user's unit.
+// Units first (every message after gives places in the user's unit), the dropped cells,
+// the triangles in metres.
+TriMesh read_in_metres(vtkPolyData* input, const std::string& file, const SurfaceConfig& c, MessageUnit& mu,
+                       nlohmann::json& rep) {
   const std::string unit = resolve_length_unit(c.length_unit_cli, input, file);
-  MessageUnit mu{metres_per(unit, "--length-unit"), unit, file};
+  mu = MessageUnit{metres_per(unit, "--length-unit"), unit, file};
   log::info("pulmo-surface: '{}' read with length unit {} ({})", file, unit,
             c.length_unit_cli.empty() ? "the file's LengthUnit" : "--length-unit");
   rep["length_unit_assumed"] = unit;
@@ -442,8 +438,12 @@ SurfaceResult process_surface(vtkPolyData* input, const std::string& file, const
   require_input(!m.tris.empty(), fmt::format("surface '{}' has no triangles", file));
   for (Vec3& x : m.points) x *= mu.metres_per_unit;
   check_plausible_size(m, c, unit, file);
+  return m;
+}
 
-  // Repairs that keep the shape, and refusals.
+// Repairs that keep the shape, and refusals; returns the open ends.
+std::vector<Loop> repair_and_check(TriMesh& m, const SurfaceConfig& c, const std::string& file, const MessageUnit& mu,
+                                   nlohmann::json& rep) {
   const RepairReport rr = repair_surface(m, c.merge_tolerance_rel, c.keep_all_components, mu);
   log::info("pulmo-surface: repaired: {} coincident points merged, {} degenerate and {} duplicate triangles removed, "
             "{} zero-area triangles flipped ({} left), {} triangles re-oriented{}, {} stray pieces dropped",
@@ -467,24 +467,33 @@ SurfaceResult process_surface(vtkPolyData* input, const std::string& file, const
   rep["input_open_ends"] = loops.size();
   rep["input_area_m2"] = surface_area(m);
   rep["input_volume_m3"] = enclosed_volume(m, loops);
+  return loops;
+}
 
+// Smoothing, clipping and flow extensions; returns the open ends left and, in
+// inlet_vertex, a vertex of the inlet's.
+std::vector<Loop> shape_ends(TriMesh& m, const std::vector<Loop>& input_loops, const SurfaceConfig& c,
+                             const std::string& file, const MessageUnit& mu, int& inlet_vertex, nlohmann::json& rep) {
   if (c.smoothing_iterations > 0) smooth(m, c, rep, mu);
-
   // The inlet, chosen on the input: clipping keeps what is connected to it.
   std::vector<LoopGeometry> geo;
-  for (const Loop& l : loops) geo.push_back(loop_geometry(m, l));
-  int inlet_vertex = loops[choose_inlet(geo, c.tags.inlet_point)].vertices.front();
+  for (const Loop& l : input_loops) geo.push_back(loop_geometry(m, l));
+  inlet_vertex = input_loops[choose_inlet(geo, c.tags.inlet_point)].vertices.front();
   clip_all(m, c, inlet_vertex, rep, mu);
-  if (!c.planes.empty() || !c.branch_clips.empty()) {
-    require_manifold(m, mu, " after clipping");
-  }
+  if (!c.planes.empty() || !c.branch_clips.empty()) require_manifold(m, mu, " after clipping");
   extend_ends(m, c, inlet_vertex, rep, mu);
-
-  loops = boundary_loops(m, "surface '" + file + "'");
+  auto loops = boundary_loops(m, "surface '" + file + "'");
   if (c.expected_ends > 0 && static_cast<int>(loops.size()) != c.expected_ends)
     throw InputError(fmt::format("surface '{}' has {} open ends after clipping where {} are expected "
                                  "(caps/expected_ends): {}",
                                  file, loops.size(), c.expected_ends, describe_ends(m, loops, mu)));
+  return loops;
+}
+
+// Caps and tags (inlet 2, outlets 3.. by decreasing area); returns the capped volume.
+double cap_ends(TriMesh& m, const std::vector<Loop>& loops, int inlet_vertex, const SurfaceConfig& c,
+                const MessageUnit& mu, SurfaceResult& res) {
+  nlohmann::json& rep = res.report;
   const double open_volume = enclosed_volume(m, loops);
   TagRule rule = c.tags;
   rule.inlet_point = loop_geometry(m, loops[loop_with_vertex(loops, inlet_vertex)]).centroid;
@@ -495,46 +504,54 @@ SurfaceResult process_surface(vtkPolyData* input, const std::string& file, const
   rep["cap_volume_vs_fan_rel"] = (capped_volume - open_volume) / open_volume;
   for (const CapInfo& cap : res.caps)
     log::info("pulmo-surface: tag {} {}: area {:.4g} {}^2, diameter {:.3g} {}, centre {}", cap.tag, cap.name,
-              cap.area / (mu.metres_per_unit * mu.metres_per_unit), unit, cap.diameter / mu.metres_per_unit, unit,
-              format_point(cap.centroid, mu.metres_per_unit, unit));
+              cap.area / (mu.metres_per_unit * mu.metres_per_unit), mu.unit, cap.diameter / mu.metres_per_unit, mu.unit,
+              format_point(cap.centroid, mu.metres_per_unit, mu.unit));
+  return capped_volume;
+}
 
-  // Sizing and remeshing.
-  if (c.remesh) {
-    RemeshOptions o;
-    o.iterations = c.iterations;
-    o.min_rim_edges = c.min_rim_edges;
-    SizingSpec spec = c.sizing;
-    if (c.sizing_auto) {
-      spec.h = mean_edge_length(m);
-      log::info("pulmo-surface: target edge length {:.4g} m, the input's mean edge length (remesh/edge_length = 0)", spec.h);
-    }
-    if (spec.kind == SizingKind::valve_distance && !c.valve_plane_given) {
-      spec.valve.point = res.caps.front().centroid;
-      spec.valve.normal = res.caps.front().normal;
-      log::info("pulmo-surface: valve plane assumed at the inlet cap {} (remesh/valve_point not given)",
-                format_point(spec.valve.point, mu.metres_per_unit, unit));
-    }
-    nlohmann::json& s = rep["sizing"];
-    if (spec.kind == SizingKind::valve_distance) fit_preset_to_target(c, m, spec.valve, s);
-    if (spec.kind != SizingKind::array) o.sizing = position_sizing(spec, m.points.front());
-    s["kind"] = spec.kind == SizingKind::constant ? "constant" : spec.kind == SizingKind::array ? "array"
-               : spec.kind == SizingKind::valve_distance ? "valve_distance" : "expression";
-    s["preset"] = c.preset;
-    if (spec.kind == SizingKind::constant) s["edge_length_m"] = spec.h;
-    if (spec.kind == SizingKind::array) s["array"] = spec.array_name;
-    if (spec.kind == SizingKind::expression) s["expression"] = spec.expression;
-    if (spec.kind == SizingKind::valve_distance)
-      s["valve"] = {{"point_m", {spec.valve.point.x(), spec.valve.point.y(), spec.valve.point.z()}},
-                    {"normal", {spec.valve.normal.x(), spec.valve.normal.y(), spec.valve.normal.z()}},
-                    {"valve_edge_length_m", spec.valve.h_valve}, {"far_edge_length_m", spec.valve.h_far},
-                    {"valve_half_width_m", spec.valve.fine_half_width}, {"ramp_length_m", spec.valve.ramp}};
-    log::info("pulmo-surface: remeshing ({} iterations, sizing {})", c.iterations, s["kind"].get<std::string>());
-    res.mesh = remesh_checked(m, o, mu, rep);
-  } else {
-    res.mesh = m;
+// The sizing's description in quality.json.
+void report_sizing(const SurfaceConfig& c, const SizingSpec& spec, nlohmann::json& s) {
+  s["kind"] = spec.kind == SizingKind::constant ? "constant" : spec.kind == SizingKind::array ? "array"
+             : spec.kind == SizingKind::valve_distance ? "valve_distance" : "expression";
+  s["preset"] = c.preset;
+  if (spec.kind == SizingKind::constant) s["edge_length_m"] = spec.h;
+  if (spec.kind == SizingKind::array) s["array"] = spec.array_name;
+  if (spec.kind == SizingKind::expression) s["expression"] = spec.expression;
+  if (spec.kind == SizingKind::valve_distance)
+    s["valve"] = {{"point_m", {spec.valve.point.x(), spec.valve.point.y(), spec.valve.point.z()}},
+                  {"normal", {spec.valve.normal.x(), spec.valve.normal.y(), spec.valve.normal.z()}},
+                  {"valve_edge_length_m", spec.valve.h_valve}, {"far_edge_length_m", spec.valve.h_far},
+                  {"valve_half_width_m", spec.valve.fine_half_width}, {"ramp_length_m", spec.valve.ramp}};
+}
+
+// Sizing and remeshing of the capped surface.
+TriMesh remesh_capped(const TriMesh& m, const SurfaceConfig& c, const MessageUnit& mu, SurfaceResult& res) {
+  nlohmann::json& rep = res.report;
+  RemeshOptions o;
+  o.iterations = c.iterations;
+  o.min_rim_edges = c.min_rim_edges;
+  SizingSpec spec = c.sizing;
+  if (c.sizing_auto) {
+    spec.h = mean_edge_length(m);
+    log::info("pulmo-surface: target edge length {:.4g} m, the input's mean edge length (remesh/edge_length = 0)", spec.h);
   }
-  TriMesh& out = res.mesh;
-  // Checks of the result: closed, manifold, no self-intersection, tags kept.
+  if (spec.kind == SizingKind::valve_distance && !c.valve_plane_given) {
+    spec.valve.point = res.caps.front().centroid;
+    spec.valve.normal = res.caps.front().normal;
+    log::info("pulmo-surface: valve plane assumed at the inlet cap {} (remesh/valve_point not given)",
+              format_point(spec.valve.point, mu.metres_per_unit, mu.unit));
+  }
+  nlohmann::json& s = rep["sizing"];
+  if (spec.kind == SizingKind::valve_distance) fit_preset_to_target(c, m, spec.valve, s);
+  if (spec.kind != SizingKind::array) o.sizing = position_sizing(spec, m.points.front());
+  report_sizing(c, spec, s);
+  log::info("pulmo-surface: remeshing ({} iterations, sizing {})", c.iterations, s["kind"].get<std::string>());
+  return remesh_checked(m, o, mu, rep);
+}
+
+// Checks of the result: closed, manifold, no self-intersection, tags kept.
+void check_result(const SurfaceResult& res, const std::string& file, const MessageUnit& mu) {
+  const TriMesh& out = res.mesh;
   require_internal(boundary_loops(out, "the capped surface").empty(), "the capped surface has open ends");
   MessageUnit out_mu = mu;
   out_mu.file = file + " (remeshed)";
@@ -549,6 +566,12 @@ SurfaceResult process_surface(vtkPolyData* input, const std::string& file, const
   tag_set.erase(std::unique(tag_set.begin(), tag_set.end()), tag_set.end());
   require_internal(static_cast<int>(tag_set.size()) == 1 + static_cast<int>(res.caps.size()),
                    "remeshing lost a tagged patch");
+}
+
+// quality.json's volume, caps and quality, and the log lines that summarise them.
+void report_result(SurfaceResult& res, const SurfaceConfig& c, double capped_volume) {
+  const TriMesh& out = res.mesh;
+  nlohmann::json& rep = res.report;
   const double volume = enclosed_volume(out, {});
   rep["volume_m3"] = volume;
   rep["area_m2"] = surface_area(out);
@@ -584,6 +607,24 @@ SurfaceResult process_surface(vtkPolyData* input, const std::string& file, const
               100 * q["edge_length"]["ratio_to_target"]["fraction_within_0.8_1.33"].get<double>());
   log::info("pulmo-surface: quality histogram (10 bins over [0, 1]): {}",
             fmt::join(q["quality"]["histogram"]["counts"].get<std::vector<long>>(), " "));
+}
+
+}  // namespace
+
+SurfaceResult process_surface(vtkPolyData* input, const std::string& file, const SurfaceConfig& c) {
+  SurfaceResult res;
+  nlohmann::json& rep = res.report;
+  rep["unit"] = "m";
+  rep["input"] = file;
+  MessageUnit mu{1.0, "m", file};
+  TriMesh m = read_in_metres(input, file, c, mu, rep);
+  const auto input_loops = repair_and_check(m, c, file, mu, rep);
+  int inlet_vertex = -1;
+  const auto loops = shape_ends(m, input_loops, c, file, mu, inlet_vertex, rep);
+  const double capped_volume = cap_ends(m, loops, inlet_vertex, c, mu, res);
+  res.mesh = c.remesh ? remesh_capped(m, c, mu, res) : m;
+  check_result(res, file, mu);
+  report_result(res, c, capped_volume);
   return res;
 }
 

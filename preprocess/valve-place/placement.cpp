@@ -374,10 +374,11 @@ std::string describe_triangles(vtkPolyData* surface, const Points& x, const std:
   return text;
 }
 
-Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landmarks& lm,
-                      const PlaceOptions& o, const std::string& artery_file, const std::string& landmarks_file) {
-  Placement out;
-  // 1. The landmarks must lie on this artery's wall.
+namespace {
+
+// Step 1: the landmarks must lie on this artery's wall.
+void check_landmarks_on_wall(const Lumen& lumen, const Landmarks& lm, const PlaceOptions& o,
+                             const std::string& artery_file, const std::string& landmarks_file) {
   auto check_on_wall = [&](const Points& pts, const char* what) {
     for (size_t k = 0; k < pts.size(); ++k) {
       double d = 0;
@@ -390,33 +391,40 @@ Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landma
   };
   check_on_wall(lm.stent_vertices, "stent vertex");
   check_on_wall(lm.commissures, "commissure");
+}
 
-  // 2. Scale: circle through the six stent vertices against the template's.
-  const Circle3 stent = fit_circle(lm.stent_vertices);
-  out.patient_stent_radius = stent.radius;
-  out.template_stent_radius = tpl.stent_circle.radius;
-  out.scale = stent.radius / tpl.stent_circle.radius;
-
-  // Downstream: away from the inlet (the valve sits downstream of the RVOT inlet).
+// Step 2: the valve axis, pointing away from the inlet (the valve sits downstream of the
+// RVOT inlet): the lumen's, the stent circle's or the ring plane's normal. `ring_normal`
+// gets the ring plane's normal turned the same way.
+Vec3 valve_axis(const Lumen& lumen, const Landmarks& lm, const Circle3& stent, const PlaceOptions& o,
+                const std::string& artery_file, int& sections, Vec3& ring_normal) {
   Vec3 downstream = lm.ring.point - lumen.inlet_centre();
   if (downstream.norm() < 1e-9) downstream = lumen.outlets_centre() - lumen.inlet_centre();
-  Vec3 ring_normal = lm.ring.normal.dot(downstream) < 0 ? Vec3(-lm.ring.normal) : lm.ring.normal;
+  ring_normal = lm.ring.normal.dot(downstream) < 0 ? Vec3(-lm.ring.normal) : lm.ring.normal;
   Vec3 stent_normal = stent.normal.dot(ring_normal) < 0 ? Vec3(-stent.normal) : stent.normal;
   Vec3 axis = o.axis_source == "ring" ? ring_normal : stent_normal;
-  int sections = 0;
-  if (o.axis_source == "lumen")
-    axis = lumen_axis(lumen, stent.centre, axis, stent.radius, o, artery_file, &sections);
+  sections = 0;
+  if (o.axis_source == "lumen") axis = lumen_axis(lumen, stent.centre, axis, stent.radius, o, artery_file, &sections);
+  return axis;
+}
 
-  // 3. The ring: the wall's cross-section in the stent plane (through the stent-vertex
-  // centre, normal to the axis), the ICP target. A plane that misses the wall is an error.
-  const Plane ring_plane{stent.centre, axis};
-  // The ring point itself must be enclosed by the ring plane's section (else the plane,
-  // taken from the landmarks, misses the artery).
-  cross_section_loop(lumen.wall(), {lm.ring.point, ring_normal}, artery_file + " (ring plane of " + landmarks_file + ")");
-  const Points ring = resample_loop(cross_section_loop(lumen.wall(), ring_plane, artery_file), o.ring_points);
+// Step 3: the ring, the wall's cross-section in the stent plane (through the stent-vertex
+// centre, normal to the axis), the ICP target. A plane that misses the wall is an error,
+// and so is a ring point the ring plane's own section does not enclose.
+Points wall_ring(const Lumen& lumen, const Landmarks& lm, const Circle3& stent, const Vec3& axis,
+                 const Vec3& ring_normal, const PlaceOptions& o, const std::string& artery_file,
+                 const std::string& landmarks_file) {
+  cross_section_loop(lumen.wall(), {lm.ring.point, ring_normal},
+                     artery_file + " (ring plane of " + landmarks_file + ")");
+  return resample_loop(cross_section_loop(lumen.wall(), Plane{stent.centre, axis}, artery_file), o.ring_points);
+}
+
+// Steps 4-6: the template's stent onto the ring (initial alignment, ICP) and its
+// commissures onto the landmarks' by a rotation about the registered axis.
+Similarity register_template(const ValveTemplate& tpl, const Landmarks& lm, const Points& ring, const Vec3& axis,
+                             const PlaceOptions& o, Placement& out) {
   const Vec3 ring_centre = loop_centroid(ring);
-
-  // 4. Initial alignment: template axis onto the patient axis, stent centre onto the ring
+  // Initial alignment: template axis onto the patient axis, stent centre onto the ring
   // centre, commissures onto the landmarks' (so ICP starts near the right minimum).
   Similarity S;
   S.scale = out.scale;
@@ -424,8 +432,7 @@ Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landma
   S.origin = tpl.stent_circle.centre;
   S.target = ring_centre;
   S = rotate_about_axis(S, axis, axial_angle(S, tpl, lm, ring_centre, axis, o.rotation_uses_stent, nullptr));
-
-  // 5. ICP of the (scaled, aligned) template stent ring onto the wall ring.
+  // ICP of the (scaled, aligned) template stent ring onto the wall ring.
   Points source;
   for (const auto& p : tpl.stent_ring) source.push_back(S(p));
   out.icp = icp(source, ring, Rigid{}, o.icp);
@@ -437,42 +444,44 @@ Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landma
   out.centre = S.target;
   log::info("ICP turned the valve axis by {:.3f} degrees and moved the centre by {:.3f} mm",
             angle_between(axis, out.axis) / deg, (out.centre - ring_centre).norm() * 1e3);
-
-  // 6. Rotation about the registered axis matching the commissures (least squares).
+  // Rotation about the registered axis matching the commissures (least squares).
   S = rotate_about_axis(S, out.axis, axial_angle(S, tpl, lm, out.centre, out.axis, o.rotation_uses_stent, nullptr));
   axial_angle(S, tpl, lm, out.centre, out.axis, false, &out.commissure_rms_deg);
-  out.transform = S;
-  for (const auto& c : tpl.commissures) out.commissures.push_back(S(c));
+  return S;
+}
 
-  // 7. Resizing: x0 = S(template); the attachment line moves onto the wall along rays from
-  // the axis, each other point by weight * (its own vector to the nearest wall point, or
-  // the displacement of its nearest attachment point), weight 1 on the attachment line,
-  // 0 beyond transition_width of geodesic distance; then Jacobi smoothing of that field.
-  vtkNew<vtkPolyData> valve;
-  valve->DeepCopy(tpl.surface);
-  Points x0;
-  for (const auto& p : points_of(valve)) x0.push_back(S(p));
-  const SurfaceGraph graph = build_graph(valve);
-  const std::vector<Triangle> triangles = triangles_of(valve);
-  vtkDataArray* att = valve->GetPointData()->GetArray(schema::attachment);
-  std::vector<char> attachment(x0.size()), pinned(x0.size());
-  for (size_t i = 0; i < x0.size(); ++i) attachment[i] = att->GetComponent(vtkIdType(i), 0) > 0.5;
+// The placed template's points and what the resizing needs of its surface.
+struct ResizeInput {
+  Points x0;  // S(template) [m]
+  SurfaceGraph graph;
+  std::vector<char> attachment;
+  double stent_radius = 0;
+};
+
+// Step 7: the resizing displacement u. The attachment line moves onto the wall along rays
+// from the axis; each other point by weight * (its own vector to the nearest wall point,
+// or the displacement of its nearest attachment point), weight 1 on the attachment line,
+// 0 beyond transition_width of geodesic distance; then Jacobi smoothing of that field.
+Points resize_displacement(const ResizeInput& in, const Lumen& lumen, const PlaceOptions& o, Placement& out,
+                           std::vector<double>& weight) {
+  const Points& x0 = in.x0;
   std::vector<int> nearest_attachment;
-  const std::vector<double> dist = graph_distance(graph, x0, attachment, &nearest_attachment);
-  const double width = o.transition_width * stent.radius;
+  const std::vector<double> dist = graph_distance(in.graph, x0, in.attachment, &nearest_attachment);
+  const double width = o.transition_width * in.stent_radius;
   Points on_wall(x0.size(), Vec3::Zero());  // the attachment points' displacement onto the wall
   for (size_t i = 0; i < x0.size(); ++i) {
-    if (!attachment[i]) continue;
+    if (!in.attachment[i]) continue;
     bool by_ray = false;
-    on_wall[i] = attachment_target(lumen, x0[i], out.centre, out.axis, o.attachment_inset, stent.radius, &by_ray) -
-                 x0[i];
+    on_wall[i] =
+        attachment_target(lumen, x0[i], out.centre, out.axis, o.attachment_inset, in.stent_radius, &by_ray) - x0[i];
     out.attachment_ray_misses += !by_ray;
   }
-  std::vector<double> weight(x0.size());
+  weight.assign(x0.size(), 0.0);
+  std::vector<char> pinned(x0.size());
   Points u(x0.size(), Vec3::Zero());
   for (size_t i = 0; i < x0.size(); ++i) {
     weight[i] = smoothstep01(1.0 - dist[i] / width);
-    if (attachment[i]) {
+    if (in.attachment[i]) {
       u[i] = on_wall[i];
     } else if (weight[i] > 0 && o.interior_target == "wall") {
       const Vec3 wall = lumen.closest_wall_point(x0[i]);
@@ -481,40 +490,41 @@ Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landma
       u[i] = weight[i] * on_wall[size_t(nearest_attachment[i])];
     }
     // The attachment line stays on the wall and the central part stays as the template's.
-    pinned[i] = attachment[i] || weight[i] == 0;
+    pinned[i] = in.attachment[i] || weight[i] == 0;
   }
   if (out.attachment_ray_misses > 0)
     log::warning("{} attachment point(s) met no wall along their ray from the axis: moved to the closest wall "
                  "point instead", out.attachment_ray_misses);
-  u = smooth_field(graph, u, pinned, o.smoothing_iterations, o.smoothing_relaxation);
-  Points x(x0.size());
-  for (size_t i = 0; i < x0.size(); ++i) x[i] = x0[i] + u[i];
-  const int pushed = keep_inside(x, attachment, lumen, o.interior_margin);
+  return smooth_field(in.graph, u, pinned, o.smoothing_iterations, o.smoothing_relaxation);
+}
 
-  // A triangle turned over makes the valve's normals inconsistent, which pulmo-fsi refuses:
-  // repair it locally, and refuse to write a valve that is still folded.
+// A triangle turned over makes the valve's normals inconsistent, which pulmo-fsi refuses:
+// repair it locally, and refuse to write a valve that is still folded.
+void repair_folds(vtkPolyData* valve, const std::vector<Triangle>& triangles, const ResizeInput& in,
+                  const Lumen& lumen, const PlaceOptions& o, Points& x, Placement& out) {
   const std::vector<int> folded = folded_triangles(triangles, x);
   out.folded_before_repair = int(folded.size());
-  if (!folded.empty()) {
-    const std::string where = describe_triangles(valve, x, triangles, folded);
-    if (o.unfold_rounds == 0)
-      throw NumericalError(fmt::format("the resizing folded {} triangle(s) of the valve ({}) and "
-                                       "resize/unfold_rounds = 0 forbids repairing them", folded.size(), where));
-    const std::vector<int> left =
-        unfold_triangles(triangles, graph, x, attachment, lumen, o.interior_margin, o.unfold_rounds,
-                         &out.unfolded_points);
-    if (!left.empty())
-      throw NumericalError(fmt::format("the placed valve has {} folded triangle(s) ({}) that {} repair rounds "
-                                       "(resize/unfold_rounds) could not unfold: its normals would be "
-                                       "inconsistent; try a larger resize/transition_width or more "
-                                       "resize/smoothing_iterations", left.size(),
-                                       describe_triangles(valve, x, triangles, left), o.unfold_rounds));
-    log::warning("the resizing folded {} triangle(s) ({}): unfolded by moving {} point(s) locally",
-                 folded.size(), where, out.unfolded_points);
-  }
-  set_points(valve, x);
+  if (folded.empty()) return;
+  const std::string where = describe_triangles(valve, x, triangles, folded);
+  if (o.unfold_rounds == 0)
+    throw NumericalError(fmt::format("the resizing folded {} triangle(s) of the valve ({}) and "
+                                     "resize/unfold_rounds = 0 forbids repairing them", folded.size(), where));
+  const std::vector<int> left = unfold_triangles(triangles, in.graph, x, in.attachment, lumen, o.interior_margin,
+                                                 o.unfold_rounds, &out.unfolded_points);
+  if (!left.empty())
+    throw NumericalError(fmt::format("the placed valve has {} folded triangle(s) ({}) that {} repair rounds "
+                                     "(resize/unfold_rounds) could not unfold: its normals would be "
+                                     "inconsistent; try a larger resize/transition_width or more "
+                                     "resize/smoothing_iterations", left.size(),
+                                     describe_triangles(valve, x, triangles, left), o.unfold_rounds));
+  log::warning("the resizing folded {} triangle(s) ({}): unfolded by moving {} point(s) locally",
+               folded.size(), where, out.unfolded_points);
+}
 
-  // 8. Arrays and field data.
+// Step 8: the resize weight, downstream orientation, and the field data pulmo-valve-open
+// reads back.
+void write_placement_arrays(vtkPolyData* valve, const ValveTemplate& tpl, const Similarity& S,
+                            const std::vector<double>& weight, const Points& x, Placement& out) {
   vtkNew<vtkDoubleArray> w;
   w->SetName(schema::resize_weight);
   w->SetNumberOfValues(vtkIdType(x.size()));
@@ -537,7 +547,11 @@ Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landma
   set_vector_field(fd, field_centre, out.centre.data(), 3);
   set_vector_field(fd, field_axis, out.axis.data(), 3);
   set_vector_field(fd, field_scale, &out.scale, 1);
+}
 
+// The placement checks' numbers: how far the attachment line is from the wall, how far
+// inside the lumen the valve stays.
+void measure_placement(const Lumen& lumen, const std::vector<char>& attachment, const Points& x, Placement& out) {
   for (size_t i = 0; i < x.size(); ++i) {
     if (attachment[i]) {
       double d = 0;
@@ -547,9 +561,50 @@ Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landma
   }
   out.max_signed_distance = -1e30;
   for (const auto& p : x) out.max_signed_distance = std::max(out.max_signed_distance, lumen.signed_distance(p));
+}
+
+}  // namespace
+
+Placement place_valve(const ValveTemplate& tpl, const Lumen& lumen, const Landmarks& lm,
+                      const PlaceOptions& o, const std::string& artery_file, const std::string& landmarks_file) {
+  Placement out;
+  check_landmarks_on_wall(lumen, lm, o, artery_file, landmarks_file);
+  // Scale: circle through the six stent vertices against the template's.
+  const Circle3 stent = fit_circle(lm.stent_vertices);
+  out.patient_stent_radius = stent.radius;
+  out.template_stent_radius = tpl.stent_circle.radius;
+  out.scale = stent.radius / tpl.stent_circle.radius;
+  int sections = 0;
+  Vec3 ring_normal;
+  const Vec3 axis = valve_axis(lumen, lm, stent, o, artery_file, sections, ring_normal);
+  const Points ring = wall_ring(lumen, lm, stent, axis, ring_normal, o, artery_file, landmarks_file);
+  const Similarity S = register_template(tpl, lm, ring, axis, o, out);
+  out.transform = S;
+  for (const auto& c : tpl.commissures) out.commissures.push_back(S(c));
+
+  vtkNew<vtkPolyData> valve;
+  valve->DeepCopy(tpl.surface);
+  ResizeInput in;
+  for (const auto& p : points_of(valve)) in.x0.push_back(S(p));
+  in.graph = build_graph(valve);
+  in.stent_radius = stent.radius;
+  vtkDataArray* att = valve->GetPointData()->GetArray(schema::attachment);
+  in.attachment.resize(in.x0.size());
+  for (size_t i = 0; i < in.x0.size(); ++i) in.attachment[i] = att->GetComponent(vtkIdType(i), 0) > 0.5;
+  const std::vector<Triangle> triangles = triangles_of(valve);
+  std::vector<double> weight;
+  const Points u = resize_displacement(in, lumen, o, out, weight);
+  Points x(in.x0.size());
+  for (size_t i = 0; i < x.size(); ++i) x[i] = in.x0[i] + u[i];
+  const int pushed = keep_inside(x, in.attachment, lumen, o.interior_margin);
+  repair_folds(valve, triangles, in, lumen, o, x, out);
+  set_points(valve, x);
+  write_placement_arrays(valve, tpl, S, weight, x, out);
+  measure_placement(lumen, in.attachment, x, out);
   out.valve = valve;
   log::info("axis from {} ({} lumen sections); ring: {} points, centre ({:.4g} {:.4g} {:.4g}) m",
-            o.axis_source, sections, ring.size(), ring_centre.x(), ring_centre.y(), ring_centre.z());
+            o.axis_source, sections, ring.size(), loop_centroid(ring).x(), loop_centroid(ring).y(),
+            loop_centroid(ring).z());
   log::info("resizing: {} points pushed back inside; {} leaflet(s) flipped to point downstream", pushed,
             out.flipped_leaflets);
   return out;

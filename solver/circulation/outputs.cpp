@@ -1,10 +1,7 @@
 #include "solver/circulation/outputs.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
-
-#include <unistd.h>
 
 #include <fmt/format.h>
 
@@ -35,31 +32,8 @@ std::string pressures_script(const std::string& data, const std::string& png,
 
 }  // namespace
 
-std::string gnuplot_quote(const std::string& path) {
-  std::string q = "'";
-  for (char c : path) q += c == '\'' ? std::string("''") : std::string(1, c);
-  return q + "'";
-}
-
-void run_gnuplot(const std::string& script, const std::string& what) {
-  namespace fs = std::filesystem;
-  const fs::path file = fs::temp_directory_path() /
-                        fmt::format("pulmo-circulation-{}-{}.gp", static_cast<long>(::getpid()), what);
-  write_text_file(file.string(), script);
-  const std::string command = "gnuplot " + gnuplot_quote(file.string()) + " 2>&1";
-  std::string output;
-  int status = -1;
-  if (FILE* pipe = ::popen(command.c_str(), "r")) {
-    char buffer[512];
-    while (std::fgets(buffer, sizeof buffer, pipe)) output += buffer;
-    status = ::pclose(pipe);
-  }
-  std::error_code ignored;
-  fs::remove(file, ignored);
-  if (status != 0)
-    throw InputError(fmt::format("gnuplot could not draw {} (exit status {}): {} (install "
-                                 "gnuplot-nox, or set output/plot = false)", what, status,
-                                 output.empty() ? "no output" : output));
+void draw_figure(const std::string& script, const std::string& what) {
+  run_gnuplot(script, {what, "", "", "set output/plot = false"});
 }
 
 void write_run_outputs(const std::string& dir, const Setup& setup, const RunResult& run,
@@ -79,7 +53,7 @@ void write_run_outputs(const std::string& dir, const Setup& setup, const RunResu
       mmhg.add_row({beat.t[k], beat["p_RV"][k], beat["p_AR_PUL"][k]});
     AtomicFile data(dir + "/pressures-plot.csv");
     write_csv(mmhg, data.temp_path());
-    run_gnuplot(pressures_script(data.temp_path(), outputs.add(dir + "/pressures.png"), analysis,
+    draw_figure(pressures_script(data.temp_path(), outputs.add(dir + "/pressures.png"), analysis,
                                  setup.model.period),
                 "pressures.png");
   }

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/gnuplot.hpp"
 #include "solver/circulation/analysis.hpp"
 
 namespace pulmo::circulation {
@@ -14,11 +15,8 @@ namespace pulmo::circulation {
 void write_run_outputs(const std::string& dir, const Setup& setup, const RunResult& run,
                        const BeatSeries& beat, const BeatAnalysis& analysis);
 
-// Runs gnuplot on `script`; InputError with gnuplot's own message if it fails (gnuplot
-// missing: install gnuplot-nox, or set output/plot = false).
-void run_gnuplot(const std::string& script, const std::string& what);
-
-// A gnuplot string literal for a path (single quotes, which gnuplot does not expand).
-std::string gnuplot_quote(const std::string& path);
+// Draws one of pulmo-circulation's figures with pipeline/gnuplot (a failure names
+// output/plot = false as the way out).
+void draw_figure(const std::string& script, const std::string& what);
 
 }  // namespace pulmo::circulation

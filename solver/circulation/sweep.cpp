@@ -235,11 +235,11 @@ void write_sweep_outputs(const std::string& dir, const SweepSpec& spec,
       const bool log_x = all_positive && *hi > 0 && *hi / std::max(*lo, rmin_floor) > 100;
       AtomicFile curve_data(dir + "/sweep-pressures-plot.csv");
       write_text_file(curve_data.temp_path(), curves);
-      run_gnuplot(pressures_script(curve_data.temp_path(), outputs.add(dir + "/sweep-pressures.png"), spec, shown),
+      draw_figure(pressures_script(curve_data.temp_path(), outputs.add(dir + "/sweep-pressures.png"), spec, shown),
                   "sweep-pressures.png");
       AtomicFile inversion_data(dir + "/sweep-inversions-plot.csv");
       write_text_file(inversion_data.temp_path(), inversions);
-      run_gnuplot(inversions_script(inversion_data.temp_path(), outputs.add(dir + "/sweep-inversions.png"), spec, log_x),
+      draw_figure(inversions_script(inversion_data.temp_path(), outputs.add(dir + "/sweep-inversions.png"), spec, log_x),
                   "sweep-inversions.png");
     }
   }

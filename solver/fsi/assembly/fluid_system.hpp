@@ -4,7 +4,7 @@
 // every step (MAT_KEEP_NONZERO_PATTERN, new nonzeros are an error), and a ghosted
 // right-hand side. Then the boundary conditions: traction and backflow on pressure
 // faces, Dirichlet rows (wall, inlets) replaced by identity rows. Collective.
-// Direct insertion (issue 11): the pattern never changes, so after the first assembly each
+// Direct insertion: the pattern never changes, so after the first assembly each
 // cell's 8 x 8 node blocks get their positions in PETSc's CSR value arrays once, and from
 // then on the element matrices of owned rows are added there directly (rows of ghost nodes
 // still go through MatSetValuesBlockedLocal and PETSc's stash). Same values, same order.
@@ -34,8 +34,8 @@ class FluidSystem {
   // `guess`'s Dirichlet entries to their values at t.
   void assemble(double t, Vec previous, const kernels::FluidCoefficients& k, const riis::ValveBand* band,
                 Vec guess);
-  // The leaflet-velocity part b1 of the rhs (A x = b0 + c' b1; implicit valve coupling,
-  // issue 8) into `b1` (a ghosted vector of this system's layout): the band cells' terms
+  // The leaflet-velocity part b1 of the rhs (A x = b0 + c' b1; implicit valve coupling)
+  // into `b1` (a ghosted vector of this system's layout): the band cells' terms
   // for u_Gamma = eta g, zero on the Dirichlet rows. Same `previous`, k and band as the
   // assemble() of the step. Collective.
   void assemble_valve_velocity_rhs(Vec previous, const kernels::FluidCoefficients& k, const riis::ValveBand& band,

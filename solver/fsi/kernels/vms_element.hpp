@@ -56,7 +56,7 @@ void assemble_vms_element_reference(const std::array<Vec3, nodes_per_hex>& x,
 // of assemble_vms_element with r_M's known part reduced to sigma u_Gamma (no rho/dt
 // u^{n-1}). The rhs is linear in u_Gamma, so the system of a step splits into
 // A x = b0 + c' b1 with b1 from this (u_Gamma per unit c'); the implicit valve coupling
-// (issue 8) solves for both parts. `valve` must be active.
+// solves for both parts. `valve` must be active.
 std::array<double, element_dofs> valve_velocity_rhs(const std::array<Vec3, nodes_per_hex>& x,
                                                     const std::array<Vec3, nodes_per_hex>& u_prev,
                                                     const FluidCoefficients& k, const ResistiveData& valve);

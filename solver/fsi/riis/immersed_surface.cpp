@@ -6,11 +6,6 @@
 
 namespace pulmo::fsi::riis {
 
-double smeared_delta(double phi, double eps) {
-  if (std::abs(phi) > eps) return 0.0;
-  return (1.0 + std::cos(M_PI * phi / eps)) / (2.0 * eps);
-}
-
 FlatDisc::FlatDisc(const Vec3& centre, const Vec3& normal, double radius, const Vec3& g)
     : centre_(centre), normal_(normal.normalized()), g_(g), radius_(radius) {}
 
@@ -39,12 +34,11 @@ BandSample FlatDisc::evaluate(const Vec3& x, double eps) const {
   return s;
 }
 
-#ifdef PULMO_HAVE_FSI_VALVE
 namespace {
 class ValveLibrarySurface : public ImmersedSurface {
  public:
   ValveLibrarySurface(const std::string& path, bool need_g)
-      : surface_(valve::read_valve_surface(path, need_g)), level_set_(surface_) {
+      : surface_(valve_geometry::read_valve_surface(path, need_g)), level_set_(surface_) {
     double area = 0;
     Vec3 n = Vec3::Zero(), c = Vec3::Zero();
     for (const auto& t : surface_.triangles) {
@@ -73,23 +67,20 @@ class ValveLibrarySurface : public ImmersedSurface {
   std::string source() const override { return surface_.source; }
 
  private:
-  valve::ValveSurface surface_;
-  valve::ValveLevelSet level_set_;
+  valve_geometry::ValveSurface surface_;
+  valve_geometry::ValveLevelSet level_set_;
   Vec3 mean_normal_, centroid_;
 };
 }  // namespace
 
-bool have_valve_library() { return true; }
 std::unique_ptr<ImmersedSurface> load_valve_surface(const std::string& path, bool need_opening_field) {
   return std::make_unique<ValveLibrarySurface>(path, need_opening_field);
 }
+
+#ifdef PULMO_HAVE_FSI_VALVE
+bool have_valve_library() { return true; }
 #else
 bool have_valve_library() { return false; }
-std::unique_ptr<ImmersedSurface> load_valve_surface(const std::string& path, bool) {
-  throw InputError("pulmo-fsi: '" + path +
-                   "': this pulmo-fsi was built without the valve library (solver/fsi/valve), so it cannot "
-                   "read a valve surface");
-}
 #endif
 
 }  // namespace pulmo::fsi::riis

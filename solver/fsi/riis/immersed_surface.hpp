@@ -1,7 +1,7 @@
 // What the RIIS terms need from an immersed valve surface: its narrow-band signed
 // distance, normal and opening field at a point, for the current opening coefficient.
-// Two implementations: the valve library's ValveLevelSet on a triangulated valve.vtp
-// (solver/fsi/valve, owned by the valve area), and an analytic flat disc (tests, and a
+// Two implementations: ValveLevelSet on a triangulated valve.vtp (pipeline/valve, the
+// valve geometry pulmo-post measures with too), and an analytic flat disc (tests, and a
 // check of the resistive terms that needs no valve file).
 #pragma once
 #include <array>
@@ -11,11 +11,11 @@
 #include <vector>
 
 #include "solver/fsi/fsi_types.hpp"
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 
 namespace pulmo::fsi::riis {
 
-using valve::BandSample;
+using valve_geometry::BandSample;
 
 class ImmersedSurface {
  public:
@@ -23,7 +23,7 @@ class ImmersedSurface {
   virtual void update(double c) = 0;  // move to closed + c g
   virtual std::array<double, 6> bounding_box(double margin) const = 0;
   virtual BandSample evaluate(const Vec3& x, double eps) const = 0;
-  // The narrow-band shortcuts (issue 11): whether any surface point is closer to x than
+  // The narrow-band shortcuts: whether any surface point is closer to x than
   // `radius` (false: a cell with centre x and half-diagonal radius - eps has no band
   // point), and evaluate for a point that may be out of the band, which then needs no
   // exact distance (in_band = false, phi unspecified). Defaults: the exact evaluate.
@@ -59,12 +59,13 @@ class FlatDisc : public ImmersedSurface {
   double radius_, c_ = 0;
 };
 
-// True when the valve library (solver/fsi/valve) was built into this pulmo-fsi.
+// True when the valve dynamics library (solver/fsi/valve: the Full FSI ODE) was built
+// into this pulmo-fsi.
 bool have_valve_library();
-// A valve.vtp through the valve library; InputError if the library is not built in.
+// A valve.vtp through the valve geometry (pipeline/valve).
 std::unique_ptr<ImmersedSurface> load_valve_surface(const std::string& path, bool need_opening_field);
 
-// Smeared Dirac delta of half-thickness eps (thesis eq. 2.4) [1/m].
-double smeared_delta(double phi, double eps);
+// Smeared Dirac delta of half-thickness eps (thesis eq. 2.4) [1/m]: the valve geometry's.
+using valve_geometry::smeared_delta;
 
 }  // namespace pulmo::fsi::riis

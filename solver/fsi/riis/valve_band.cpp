@@ -124,7 +124,7 @@ void ValveBand::node_fields(std::vector<double>& phi, std::vector<double>& delta
     for (size_t i = 0; i < n; ++i) {
       if (!inside(box, mesh_.points[i])) continue;
       const auto b = s->evaluate(mesh_.points[i], 2 * eps);
-      if (std::isnan(phi[i]) || std::abs(b.phi) < std::abs(phi[i])) phi[i] = b.phi;
+      phi[i] = valve_geometry::nearer_phi(phi[i], b.phi);
       delta[i] += smeared_delta(b.phi, eps);
     }
   }

@@ -12,7 +12,7 @@ namespace pulmo::fsi::riis {
 void declare_parameters(Parameters& prm) {
   prm.selection("valve/motion", "instantaneous", {"none", "instantaneous", "table", "full-fsi"},
                 "how c(t) is given: no valve, instantaneous opening/closing (thesis Table 4.2), a (t, c) table, "
-                "or the valve ODE (issue 8)")
+                "or the valve ODE")
       .real("valve/opening time", 0.1718, "s", "instantaneous mode: time at which c jumps from 0 to 1")
       .real("valve/closing time", 0.4505, "s", "instantaneous mode: time at which c jumps from 1 to 0")
       .text("valve/opening table", "", "table mode: CSV file with columns t [s] and c, t strictly increasing")
@@ -30,7 +30,7 @@ void declare_parameters(Parameters& prm) {
       .real("valve/initial opening", 0.0, "", "c at the start time (fresh runs)", 0.0, 1.0)
       .real("valve/open fraction", 1.0, "",
             "full-fsi: f, the surface at opening c is the closed shape displaced by f c OpenDisplacement, so c = 1 "
-            "is the fraction f of the template's open configuration (the orifice the leaflets reach; issue 8); the "
+            "is the fraction f of the template's open configuration (the orifice the leaflets reach); the "
             "prescribed modes open fully",
             0.05, 1.0)
       .real("valve/valve damping", 0.0, "1/s", "full-fsi: damping beta of the valve ODE (not the backflow beta)",

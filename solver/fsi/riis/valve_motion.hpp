@@ -2,7 +2,7 @@
 // (Scenario Trial): instantaneous opening and closing at given times (thesis Table 4.2),
 // or a (t, c) table, linearly interpolated; optionally the "on-off" behaviour of the
 // sensitivity study: the closed surface vanishes once c reaches 0.5. The full-fsi mode
-// (issue 8) advances c with the valve ODE from integrals of step n-1 (Algorithm 1); the
+// advances c with the valve ODE from integrals of step n-1 (Algorithm 1); the
 // hook is ValveMotion::advance, which receives those integrals.
 #pragma once
 #include <memory>

@@ -31,10 +31,6 @@ int upstream_boundary(const mesh::HexMesh& mesh, const bc::BoundaryConditions& b
   return -1;
 }
 
-struct StepTimes {
-  double assembly = 0, level_set = 0, setup = 0, solve = 0, output = 0, total = 0;
-};
-
 }  // namespace
 
 Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in)
@@ -139,7 +135,7 @@ void Simulation::check_valves() {
     }
   }
 #ifdef PULMO_HAVE_FSI_VALVE
-  // Full FSI (issue 8): the valve damping must keep the explicit RK4 step stable, and the
+  // Full FSI: the valve damping must keep the explicit RK4 step stable, and the
   // elastic term must pull towards closure for every c in (0, 1] (model-notes section 4);
   // refuse parameters that would push the valve open instead.
   if (motion_->needs_integrals()) {
@@ -378,13 +374,18 @@ void Simulation::preconditioner_built(long n, int iterations) {
 
 std::vector<double> Simulation::solution() const { return io::gather_solution(comm_, local_, x_); }
 
-nlohmann::json Simulation::run() {
-  const double wall_start = MPI_Wtime();
-  const long every = prm_.get_int("output/every"), checkpoint_every = prm_.get_int("output/checkpoint every");
-  const bool fail_on_its = prm_.get_bool("linear solver/fail on no convergence");
-  const bool extrapolate = prm_.get_bool("linear solver/extrapolated initial guess");
-  const bool full_fsi = motion_->needs_integrals();
-  const bool implicit = motion_->implicit_coupling();
+Simulation::RunSettings Simulation::run_settings() const {
+  RunSettings r;
+  r.every = prm_.get_int("output/every");
+  r.checkpoint_every = prm_.get_int("output/checkpoint every");
+  r.fail_on_its = prm_.get_bool("linear solver/fail on no convergence");
+  r.extrapolate = prm_.get_bool("linear solver/extrapolated initial guess");
+  r.full_fsi = motion_->needs_integrals();
+  r.implicit = motion_->implicit_coupling();
+  return r;
+}
+
+std::vector<std::string> Simulation::monitor_columns(const RunSettings& run) const {
   // Monitor columns (pipeline/README.md).
   std::vector<std::string> columns = {"t", "c", "dc_dt"};
   for (const auto& b : bcs_->boundaries()) columns.push_back("Q_" + b.name);
@@ -392,152 +393,186 @@ nlohmann::json Simulation::run() {
   columns.push_back("u_max");
   for (const char* c : {"krylov_its", "step_s", "assembly_s", "level_set_s", "pc_setup_s", "solve_s", "output_s"})
     columns.push_back(c);
-  if (full_fsi)
+  if (run.full_fsi)
     for (const char* c : {"ode_fluid", "ode_elastic", "ode_mass", "ode_rhs", "ode_dF_dv", "x1_its"}) columns.push_back(c);
-  if (!restarted_) write_outputs(0, t_);
-  StepTimes total;
-  long total_its = 0, steps_done = 0, level_set_updates = 0, pc_builds = 0;
-  int last_its = 0;
-  int max_its = 0;
-  double valve_ode_s = 0;  // Full FSI: time in the ODE integrals, summed over the steps
-  nlohmann::json events = nlohmann::json::array();
-  double last_jump = 0;
-  nlohmann::json last_boundaries = nlohmann::json::object();
-  std::unique_ptr<log::Progress> progress;
-  if (prm_.get_bool("output/progress")) progress = std::make_unique<log::Progress>("time steps", n_steps_ - step_);
-  while (step_ < n_steps_) {
-    const double step_start = MPI_Wtime();
-    StepTimes st;
-    const long n = step_ + 1;
-    const double t_prev = t_, t = t0_ + n * dt_;
-    // Algorithm 1, steps 1-2.
-    riis::ValveIntegrals integrals;
-    const riis::ValveState before = valve_;
-    if (implicit) {
-      // c^n from c'^{n-1}; c'^n with the fluid solve of step n (couple_valve_velocity).
-      valve_.c_previous = before.c;
-      valve_.c = valve::implicit_valve_position({before.c, before.dc_dt}, dt_);
-      valve_.dc_dt = 0;
-    } else {
-      if (full_fsi) {
-        const double t_ode = MPI_Wtime();
-        integrals = valve_integrals(x_);
-        valve_ode_s += MPI_Wtime() - t_ode;  // the Full FSI extra cost (issue 8 benchmark)
-      }
-      valve_ = motion_->advance(valve_, t_prev, dt_, integrals);
-      last_forcing_ = motion_->last_forcing();
-    }
-    // Valve events: c leaves a bound, reaches the other.
-    if (!band_->empty()) {
-      if (before.c <= 0 && valve_.c > 0) events.push_back({{"kind", "opening"}, {"start", t_prev}, {"jump_at_start_Pa", last_jump}});
-      if (before.c >= 1 && valve_.c < 1) events.push_back({{"kind", "closing"}, {"start", t_prev}, {"jump_at_start_Pa", last_jump}});
-      if (!events.empty() && !events.back().contains("end")) {
-        const bool opening = events.back()["kind"] == "opening";
-        if ((opening && valve_.c >= 1) || (!opening && valve_.c <= 0)) events.back()["end"] = t;
-      }
-    }
-    // Step 3: move the surface, update the level set.
-    double t1 = MPI_Wtime();
-    if (band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c),
-                      motion_->leaflet_velocity_scale() * valve_.dc_dt))
-      ++level_set_updates;
-    st.level_set = MPI_Wtime() - t1;
-    // Step 4: assemble and solve.
-    PULMO_PETSC(VecCopy(x_, x_prev_));
-    if (extrapolate && have_older_) PULMO_PETSC(VecAXPBY(x_, -1.0, 2.0, x_older_));  // 2 x^n - x^(n-1)
-    t1 = MPI_Wtime();
-    system_->assemble(t, x_prev_, coefficients_, band_->empty() ? nullptr : band_.get(), x_);
-    st.assembly = MPI_Wtime() - t1;
-    auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, preconditioner_due(n, last_its));
-    st.setup = r.setup_s;
-    st.solve = r.solve_s;
-    // A step stopped at the iteration limit is accepted with a warning (below) unless 'fail on
-    // no convergence' says otherwise: the valve couples on every accepted step.
-    const auto accepted = [&](const solve::LinearSolver::Result& res) {
-      return res.converged || (!fail_on_its && res.reason == "DIVERGED_ITS");
-    };
-    if (implicit && accepted(r)) {
-      const double t_ode = MPI_Wtime(), assembly_before = st.assembly;
-      const auto r1 = couple_valve_velocity(before.dc_dt, integrals, st.assembly);
-      last_x1_iterations_ = r1.iterations;
-      valve_ode_s += MPI_Wtime() - t_ode - r1.solve_s - r1.setup_s - (st.assembly - assembly_before);
-      st.solve += r1.solve_s + r1.setup_s;
-      if (!accepted(r1)) {
-        r.converged = false;
-        r.reason = "the valve-velocity solve x1: " + r1.reason;
-      } else if (!r1.converged) {
-        log::warning("step {} (t = {:.6g} s): the valve-velocity solve x1 stopped at its iteration limit ({} "
-                     "iterations)",
-                     n, t, r1.iterations);
-      }
-    }
-    last_its = r.iterations;
-    if (extrapolate) PULMO_PETSC(VecCopy(x_prev_, x_older_));
-    have_older_ = extrapolate;
-    if (r.preconditioner_rebuilt) {
-      preconditioner_built(n, r.iterations);
-      ++pc_builds;
-    }
-    step_ = n;
-    t_ = t;
-    // Step 5: checks (collective), monitor, outputs.
-    check_solution(n, t, before);
-    if (!r.converged) {
-      if (!accepted(r)) {
-        save_last_good_state(n, t_prev, before);
-        throw NumericalError(fmt::format("step {} (t = {:.6g} s): GMRES did not converge ({} after {} iterations); "
-                                         "the last good state (step {}) is in {}/checkpoint",
-                                         n, t, r.reason, r.iterations, n - 1, output_->folder()));
-      }
-      log::warning("step {} (t = {:.6g} s): GMRES stopped at its iteration limit ({} iterations)", n, t, r.iterations);
-    }
-    t1 = MPI_Wtime();
-    const auto measures = system_->measure_boundaries(x_);
-    if (upstream_tag_ >= 0) {
-      double down = 0, area = 0;
-      for (const auto& [tag, m] : measures)
-        if (tag != upstream_tag_ && !(bcs_->boundary(tag).kind == bc::Kind::wall)) {
-          down += m.mean_pressure * m.area;
-          area += m.area;
-        }
-      last_jump = measures.at(upstream_tag_).mean_pressure - (area > 0 ? down / area : 0.0);
-    }
-    for (const auto& b : bcs_->boundaries())
-      last_boundaries[b.name] = {{"flow_rate", measures.at(b.tag).flow_rate},
-                                 {"mean_pressure", measures.at(b.tag).mean_pressure}};
-    if (n % every == 0 || n == n_steps_) write_outputs(n, t);
-    if (n % checkpoint_every == 0 || n == n_steps_) {
-      io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, checkpoint_state());
-      pc_.force = true;  // a run restarted from here builds its preconditioner afresh: so do we
-      have_older_ = false;  // and has no x^(n-1) for its first initial guess: nor do we
-      if (x1_) PULMO_PETSC(VecSet(x1_, 0.0));  // nor the previous x1 (implicit coupling)
-    }
-    st.output = MPI_Wtime() - t1;
-    st.total = MPI_Wtime() - step_start;
-    std::vector<double> row = {t, valve_.c, valve_.dc_dt};
-    for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).flow_rate);
-    for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).mean_pressure);
-    row.push_back(max_velocity_);
-    row.insert(row.end(), {static_cast<double>(r.iterations), st.total, st.assembly, st.level_set, st.setup, st.solve,
-                           st.output});
-    if (full_fsi)
-      row.insert(row.end(), {integrals.fluid, prm_.get_real("valve/elasticity") * integrals.elastic, integrals.mass,
-                             last_forcing_, last_fluid_per_velocity_, static_cast<double>(last_x1_iterations_)});  // ode_elastic = gamma E [N] (pipeline/README.md)
-    output_->monitor_row(columns, row);
-    total.assembly += st.assembly;
-    total.level_set += st.level_set;
-    total.setup += st.setup;
-    total.solve += st.solve;
-    total.output += st.output;
-    total.total += st.total;
-    total_its += r.iterations;
-    max_its = std::max(max_its, r.iterations);
-    ++steps_done;
-    if (progress) progress->step();
+  return columns;
+}
+
+void Simulation::advance_valve(const RunSettings& run, const riis::ValveState& before, double t_prev,
+                               riis::ValveIntegrals& integrals, RunTotals& totals) {
+  if (run.implicit) {
+    // c^n from c'^{n-1}; c'^n with the fluid solve of step n (couple_valve_velocity).
+    valve_.c_previous = before.c;
+    valve_.c = valve::implicit_valve_position({before.c, before.dc_dt}, dt_);
+    valve_.dc_dt = 0;
+    return;
   }
-  if (progress) progress->finish();
+  if (run.full_fsi) {
+    const double t_ode = MPI_Wtime();
+    integrals = valve_integrals(x_);
+    totals.valve_ode_s += MPI_Wtime() - t_ode;  // the Full FSI extra cost (bench)
+  }
+  valve_ = motion_->advance(valve_, t_prev, dt_, integrals);
+  last_forcing_ = motion_->last_forcing();
+}
+
+void Simulation::record_valve_events(const riis::ValveState& before, double t_prev, double t, RunTotals& totals) const {
+  // Valve events: c leaves a bound, reaches the other.
+  if (band_->empty()) return;
+  auto& events = totals.events;
+  if (before.c <= 0 && valve_.c > 0)
+    events.push_back({{"kind", "opening"}, {"start", t_prev}, {"jump_at_start_Pa", totals.last_jump}});
+  if (before.c >= 1 && valve_.c < 1)
+    events.push_back({{"kind", "closing"}, {"start", t_prev}, {"jump_at_start_Pa", totals.last_jump}});
+  if (!events.empty() && !events.back().contains("end")) {
+    const bool opening = events.back()["kind"] == "opening";
+    if ((opening && valve_.c >= 1) || (!opening && valve_.c <= 0)) events.back()["end"] = t;
+  }
+}
+
+solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long n, double t,
+                                                   const riis::ValveState& before, riis::ValveIntegrals& integrals,
+                                                   StepTimes& st, RunTotals& totals) {
+  PULMO_PETSC(VecCopy(x_, x_prev_));
+  if (run.extrapolate && have_older_) PULMO_PETSC(VecAXPBY(x_, -1.0, 2.0, x_older_));  // 2 x^n - x^(n-1)
+  const double t1 = MPI_Wtime();
+  system_->assemble(t, x_prev_, coefficients_, band_->empty() ? nullptr : band_.get(), x_);
+  st.assembly = MPI_Wtime() - t1;
+  auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, preconditioner_due(n, totals.last_its));
+  st.setup = r.setup_s;
+  st.solve = r.solve_s;
+  if (run.implicit && accepted(run, r)) {
+    const double t_ode = MPI_Wtime(), assembly_before = st.assembly;
+    const auto r1 = couple_valve_velocity(before.dc_dt, integrals, st.assembly);
+    last_x1_iterations_ = r1.iterations;
+    totals.valve_ode_s += MPI_Wtime() - t_ode - r1.solve_s - r1.setup_s - (st.assembly - assembly_before);
+    st.solve += r1.solve_s + r1.setup_s;
+    if (!accepted(run, r1)) {
+      r.converged = false;
+      r.reason = "the valve-velocity solve x1: " + r1.reason;
+    } else if (!r1.converged) {
+      log::warning("step {} (t = {:.6g} s): the valve-velocity solve x1 stopped at its iteration limit ({} "
+                   "iterations)",
+                   n, t, r1.iterations);
+    }
+  }
+  totals.last_its = r.iterations;
+  if (run.extrapolate) PULMO_PETSC(VecCopy(x_prev_, x_older_));
+  have_older_ = run.extrapolate;
+  if (r.preconditioner_rebuilt) {
+    preconditioner_built(n, r.iterations);
+    ++totals.pc_builds;
+  }
+  return r;
+}
+
+bool Simulation::accepted(const RunSettings& run, const solve::LinearSolver::Result& r) {
+  // A step stopped at the iteration limit is accepted with a warning unless 'fail on no
+  // convergence' says otherwise: the valve couples on every accepted step.
+  return r.converged || (!run.fail_on_its && r.reason == "DIVERGED_ITS");
+}
+
+void Simulation::check_convergence(const RunSettings& run, const solve::LinearSolver::Result& r, long n, double t,
+                                   double t_prev, const riis::ValveState& before) {
+  if (r.converged) return;
+  if (!accepted(run, r)) {
+    save_last_good_state(n, t_prev, before);
+    throw NumericalError(fmt::format("step {} (t = {:.6g} s): GMRES did not converge ({} after {} iterations); "
+                                     "the last good state (step {}) is in {}/checkpoint",
+                                     n, t, r.reason, r.iterations, n - 1, output_->folder()));
+  }
+  log::warning("step {} (t = {:.6g} s): GMRES stopped at its iteration limit ({} iterations)", n, t, r.iterations);
+}
+
+std::map<int, assembly::FluidSystem::BoundaryMeasures> Simulation::measure_boundaries(RunTotals& totals) const {
+  const auto measures = system_->measure_boundaries(x_);
+  if (upstream_tag_ >= 0) {
+    double down = 0, area = 0;
+    for (const auto& [tag, m] : measures)
+      if (tag != upstream_tag_ && !(bcs_->boundary(tag).kind == bc::Kind::wall)) {
+        down += m.mean_pressure * m.area;
+        area += m.area;
+      }
+    totals.last_jump = measures.at(upstream_tag_).mean_pressure - (area > 0 ? down / area : 0.0);
+  }
+  for (const auto& b : bcs_->boundaries())
+    totals.last_boundaries[b.name] = {{"flow_rate", measures.at(b.tag).flow_rate},
+                                      {"mean_pressure", measures.at(b.tag).mean_pressure}};
+  return measures;
+}
+
+void Simulation::write_step_outputs(const RunSettings& run, long n, double t) {
+  if (n % run.every == 0 || n == n_steps_) write_outputs(n, t);
+  if (n % run.checkpoint_every == 0 || n == n_steps_) {
+    io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, checkpoint_state());
+    pc_.force = true;  // a run restarted from here builds its preconditioner afresh: so do we
+    have_older_ = false;  // and has no x^(n-1) for its first initial guess: nor do we
+    if (x1_) PULMO_PETSC(VecSet(x1_, 0.0));  // nor the previous x1 (implicit coupling)
+  }
+}
+
+void Simulation::write_monitor_row(const RunSettings& run, const std::vector<std::string>& columns, double t,
+                                   const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures, int iterations,
+                                   const StepTimes& st, const riis::ValveIntegrals& integrals) {
+  std::vector<double> row = {t, valve_.c, valve_.dc_dt};
+  for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).flow_rate);
+  for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).mean_pressure);
+  row.push_back(max_velocity_);
+  row.insert(row.end(), {static_cast<double>(iterations), st.total, st.assembly, st.level_set, st.setup, st.solve,
+                         st.output});
+  if (run.full_fsi)
+    row.insert(row.end(), {integrals.fluid, prm_.get_real("valve/elasticity") * integrals.elastic, integrals.mass,
+                           last_forcing_, last_fluid_per_velocity_, static_cast<double>(last_x1_iterations_)});  // ode_elastic = gamma E [N] (pipeline/README.md)
+  output_->monitor_row(columns, row);
+}
+
+void Simulation::RunTotals::add(const StepTimes& st, int iterations) {
+  time.assembly += st.assembly;
+  time.level_set += st.level_set;
+  time.setup += st.setup;
+  time.solve += st.solve;
+  time.output += st.output;
+  time.total += st.total;
+  iterations_sum += iterations;
+  iterations_max = std::max(iterations_max, iterations);
+  ++steps_done;
+}
+
+void Simulation::run_step(const RunSettings& run, const std::vector<std::string>& columns, RunTotals& totals) {
+  const double step_start = MPI_Wtime();
+  StepTimes st;
+  const long n = step_ + 1;
+  const double t_prev = t_, t = t0_ + n * dt_;
+  // Algorithm 1, steps 1-2.
+  riis::ValveIntegrals integrals;
+  const riis::ValveState before = valve_;
+  advance_valve(run, before, t_prev, integrals, totals);
+  record_valve_events(before, t_prev, t, totals);
+  // Step 3: move the surface, update the level set.
+  double t1 = MPI_Wtime();
+  if (band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c),
+                    motion_->leaflet_velocity_scale() * valve_.dc_dt))
+    ++totals.level_set_updates;
+  st.level_set = MPI_Wtime() - t1;
+  // Step 4: assemble and solve.
+  const auto r = solve_fluid(run, n, t, before, integrals, st, totals);
+  step_ = n;
+  t_ = t;
+  // Step 5: checks (collective), monitor, outputs.
+  check_solution(n, t, before);
+  check_convergence(run, r, n, t, t_prev, before);
+  t1 = MPI_Wtime();
+  const auto measures = measure_boundaries(totals);
+  write_step_outputs(run, n, t);
+  st.output = MPI_Wtime() - t1;
+  st.total = MPI_Wtime() - step_start;
+  write_monitor_row(run, columns, t, measures, r.iterations, st, integrals);
+  totals.add(st, r.iterations);
+}
+
+nlohmann::json Simulation::summary_json(const RunSettings& run, RunTotals& totals, double wall) const {
   // Valve events as pipeline/README.md (summary.json) states them.
-  for (auto& e : events) {
+  for (auto& e : totals.events) {
     const bool complete = e.contains("end");
     e["complete"] = complete;
     if (complete) {
@@ -547,25 +582,25 @@ nlohmann::json Simulation::run() {
       e["duration"] = nullptr;
     }
   }
-  const double wall = MPI_Wtime() - wall_start;
   MatInfo matrix_info;
   PULMO_PETSC(MatGetInfo(system_->matrix(), MAT_GLOBAL_SUM, &matrix_info));
-  const double per = steps_done > 0 ? 1.0 / steps_done : 0.0;
+  const double per = totals.steps_done > 0 ? 1.0 / totals.steps_done : 0.0;
+  const StepTimes& total = totals.time;
   nlohmann::json summary = {{"unit", "SI"},
                             {"steps", step_},
-                            {"steps_this_run", steps_done},
+                            {"steps_this_run", totals.steps_done},
                             {"final_time", t_},
                             {"wall_time_s", wall},
                             {"ranks", local_.size},
                             {"cells", mesh_.n_cells()},
                             {"nodes", mesh_.n_nodes()},
                             {"unknowns", 4 * mesh_.n_nodes()},
-                            {"valve_events", events},
-                            {"boundaries", last_boundaries},
-                            {"krylov_its_mean", static_cast<double>(total_its) * per},
-                            {"krylov_its_max", max_its},
-                            {"level_set_updates", level_set_updates},
-                            {"preconditioner_builds", pc_builds},
+                            {"valve_events", totals.events},
+                            {"boundaries", totals.last_boundaries},
+                            {"krylov_its_mean", static_cast<double>(totals.iterations_sum) * per},
+                            {"krylov_its_max", totals.iterations_max},
+                            {"level_set_updates", totals.level_set_updates},
+                            {"preconditioner_builds", totals.pc_builds},
                             {"matrix_nonzeros", static_cast<double>(matrix_info.nz_used)},
                             {"mean_step_s",
                              {{"total", total.total * per},
@@ -574,10 +609,29 @@ nlohmann::json Simulation::run() {
                               {"pc_setup", total.setup * per},
                               {"solve", total.solve * per},
                               {"output", total.output * per}}}};
-  if (full_fsi) summary["mean_step_s"]["valve_ode"] = valve_ode_s * per;
+  if (run.full_fsi) summary["mean_step_s"]["valve_ode"] = totals.valve_ode_s * per;
+  return summary;
+}
+
+nlohmann::json Simulation::run() {
+  const double wall_start = MPI_Wtime();
+  const RunSettings settings = run_settings();
+  const auto columns = monitor_columns(settings);
+  if (!restarted_) write_outputs(0, t_);
+  RunTotals totals;
+  std::unique_ptr<log::Progress> progress;
+  if (prm_.get_bool("output/progress")) progress = std::make_unique<log::Progress>("time steps", n_steps_ - step_);
+  while (step_ < n_steps_) {
+    run_step(settings, columns, totals);
+    if (progress) progress->step();
+  }
+  if (progress) progress->finish();
+  const double wall = MPI_Wtime() - wall_start;
+  const nlohmann::json summary = summary_json(settings, totals, wall);
   output_->write_summary(summary);
-  log::info("pulmo-fsi: {} steps to t = {:.6g} s in {:.1f} s ({:.3f} s/step, {:.1f} GMRES iterations/step)", steps_done,
-            t_, wall, total.total * per, static_cast<double>(total_its) * per);
+  const double per = totals.steps_done > 0 ? 1.0 / totals.steps_done : 0.0;
+  log::info("pulmo-fsi: {} steps to t = {:.6g} s in {:.1f} s ({:.3f} s/step, {:.1f} GMRES iterations/step)",
+            totals.steps_done, t_, wall, totals.time.total * per, static_cast<double>(totals.iterations_sum) * per);
   return summary;
 }
 

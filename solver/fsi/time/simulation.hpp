@@ -11,6 +11,7 @@
 #pragma once
 #include <petscvec.h>
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -62,7 +63,7 @@ class Simulation {
     std::array<double, 8> n;
     std::array<Vec3, 8> grad_n;
     double weight;  // quadrature weight x det J [m^3]
-    valve::BandSample sample;
+    valve_geometry::BandSample sample;
   };
   const std::vector<ValvePoint>& valve_points() const;
   // Implicit coupling, after x_ = x0 was solved with c' = 0 on the surface at c^n: c'^n,
@@ -70,6 +71,47 @@ class Simulation {
   // (iterations 0 when skipped); `integrals` gets F0 + c'^n F1, E and M.
   solve::LinearSolver::Result couple_valve_velocity(double dc_dt_previous, riis::ValveIntegrals& integrals,
                                                     double& assembly_s);
+  // The steps of run(), in order (thesis Algorithm 1).
+  struct RunSettings {
+    long every = 1, checkpoint_every = 1;
+    bool fail_on_its = false, extrapolate = false, full_fsi = false, implicit = false;
+  };
+  struct StepTimes {
+    double assembly = 0, level_set = 0, setup = 0, solve = 0, output = 0, total = 0;
+  };
+  // What the steps add up for summary.json.
+  struct RunTotals {
+    StepTimes time;
+    long iterations_sum = 0, steps_done = 0, level_set_updates = 0, pc_builds = 0;
+    int last_its = 0, iterations_max = 0;
+    double valve_ode_s = 0;  // Full FSI: time in the ODE integrals, summed over the steps
+    nlohmann::json events = nlohmann::json::array();
+    double last_jump = 0;  // inlet minus area-weighted outlet pressure after the last step [Pa]
+    nlohmann::json last_boundaries = nlohmann::json::object();
+    void add(const StepTimes& st, int iterations);
+  };
+  RunSettings run_settings() const;
+  std::vector<std::string> monitor_columns(const RunSettings& run) const;
+  void run_step(const RunSettings& run, const std::vector<std::string>& columns, RunTotals& totals);
+  // Steps 1-2: c^n from the prescribed law, one RK4 step of the ODE, or (implicit coupling)
+  // c^{n-1} + dt c'^{n-1}.
+  void advance_valve(const RunSettings& run, const riis::ValveState& before, double t_prev,
+                     riis::ValveIntegrals& integrals, RunTotals& totals);
+  void record_valve_events(const riis::ValveState& before, double t_prev, double t, RunTotals& totals) const;
+  // Step 4: assemble and solve (with the valve-velocity solve of the implicit coupling).
+  solve::LinearSolver::Result solve_fluid(const RunSettings& run, long n, double t, const riis::ValveState& before,
+                                          riis::ValveIntegrals& integrals, StepTimes& st, RunTotals& totals);
+  static bool accepted(const RunSettings& run, const solve::LinearSolver::Result& r);
+  // A solve that stopped short: accepted with a warning, or the run stops (exit 3) with the
+  // last good state checkpointed.
+  void check_convergence(const RunSettings& run, const solve::LinearSolver::Result& r, long n, double t,
+                         double t_prev, const riis::ValveState& before);
+  std::map<int, assembly::FluidSystem::BoundaryMeasures> measure_boundaries(RunTotals& totals) const;
+  void write_step_outputs(const RunSettings& run, long n, double t);
+  void write_monitor_row(const RunSettings& run, const std::vector<std::string>& columns, double t,
+                         const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures, int iterations, const StepTimes& st,
+                         const riis::ValveIntegrals& integrals);
+  nlohmann::json summary_json(const RunSettings& run, RunTotals& totals, double wall) const;
   void check_solution(long step, double t, const riis::ValveState& before);
   // Writes x^{n-1} and the valve of step n-1 (`before`) to OUTPUT/checkpoint after step n
   // failed, so that --restart resumes from the last good step.

@@ -12,7 +12,17 @@
 
 #include <Eigen/Core>
 
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
+
+namespace pulmo::fsi::valve {
+
+// The valve's geometry lives in pipeline/valve (shared with pulmo-post); the ODE reads it.
+using valve_geometry::BandSample;
+using valve_geometry::smeared_delta;
+using valve_geometry::ValveLevelSet;
+using valve_geometry::ValveSurface;
+
+}  // namespace pulmo::fsi::valve
 
 namespace pulmo::fsi::valve {
 
@@ -32,7 +42,7 @@ using ValveForcing = std::function<double(double c, double dc_dt, double t)>;
 // One classical RK4 step of size dt from t, then the bounds [0, 1] with zero velocity at
 // a bound when it points outwards.
 //
-// Added detail (fsi-valve): the forcing is called with c clamped to [0, 1] (the surface
+// The forcing is called with c clamped to [0, 1] (the surface
 // exists only there; RK4's stage values can overshoot a bound by O(dt^2)). A non-finite
 // result (forcing or state) is a NumericalError; dt must be > 0.
 ValveState advance_valve_rk4(const ValveState& state, double t, double dt,
@@ -46,7 +56,7 @@ constexpr double rk4_real_stability_limit = 2.785293563405;
 void check_damping_step(double valve_damping, double dt);
 
 // ---------------------------------------------------------------------------------------
-// Added by fullfsi (issue 8): the implicit-velocity coupling ('valve/coupling' = implicit).
+// the implicit-velocity coupling ('valve/coupling' = implicit).
 // With eta > 0 the fluid sees the leaflet velocity (u_Gamma = eta c' g) and answers with
 // a force that depends on c' at once: the blood next to a moving leaflet moves with it
 // (an added mass) and is braked by the resistive layer. Lagging that force by one step
@@ -82,7 +92,7 @@ double implicit_valve_velocity(double c, double dc_dt_previous, double dt, doubl
                                const ImplicitValveForces& f);
 
 // ---------------------------------------------------------------------------------------
-// Added by fsi-valve: the integrals of eq. 2.9 over the quadrature points of the band
+// The integrals of eq. 2.9 over the quadrature points of the band
 // (thesis eqs. 2.13, 2.14), as pure functions. Not collective: each rank accumulates its
 // own cells, the solver sums the four ValveIntegrals fields across ranks (MPI_SUM), then
 // calls check_valve_mass / valve_forcing.
@@ -119,13 +129,13 @@ struct ValveIntegrals {
   double mass = 0;        // M [kg m]
   double mass_scale = 0;  // int |rho_Gamma| |g| delta [kg m]: what M is compared with
   double area = 0;        // int delta [m^2], the smeared area of the leaflets
-  // Added by fullfsi (issue 8): for the gauge-invariant fluid force (fluid_force below).
+  // for the gauge-invariant fluid force (fluid_force below).
   double side_weight = 0;    // int 2 sign(phi) delta [m^2]
   double stress_moment = 0;  // int (sigma n).n delta [N]
   ValveIntegrals& operator+=(const ValveIntegrals& o);
 };
 
-// Added by fullfsi (issue 8). The fluid force of the ODE, gauge invariant:
+// The fluid force of the ODE, gauge invariant:
 //   F = int 2 sign(phi) (sigma n).n delta - W <(sigma n).n>,
 //   W = int 2 sign(phi) delta,  <(sigma n).n> = int (sigma n).n delta / int delta.
 // The raw integral `fluid` is not: on a curved leaflet (or near the free edge) the band's
@@ -168,7 +178,7 @@ double opening_flux_surface_integral(const ValveLevelSet& level_set);
 namespace pulmo::fsi::valve {
 
 // ---------------------------------------------------------------------------------------
-// Added by fullfsi (issue 8): the shape of the valve's ODE coefficients as functions of c,
+// the shape of the valve's ODE coefficients as functions of c,
 // on the surface itself (the eps -> 0 limit of the band integrals). Used by the start-up
 // sign check of pulmo-fsi and by the calibration proxy (solver/fsi/valve/calibrate/).
 // ---------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-// Valve events from a series c(t) (thesis Tables 4.4 and 4.6; issue 8, item 3).
+// Valve events from a series c(t) (thesis Tables 4.4 and 4.6).
 //
 // An opening runs from the time c leaves 0 until it reaches 1; a closing from the time c
 // leaves 1 until it reaches 0. "At 0" means c <= tolerance, "at 1" means c >= 1 - tolerance.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Cost of Scenario Full FSI (issue 8): mean time of a pulmo-fsi step with valve/motion =
+# Cost of Scenario Full FSI: mean time of a pulmo-fsi step with valve/motion =
 # full-fsi against a prescribed-motion step (table mode, the same surface motion as the Full
 # FSI run) on the same mesh, back to back, in two windows: the validation run (0.15-0.52 s
 # from rest; the target's window, ratio <= 1.15) and the opening (12 steps from c = 0.01 at
@@ -19,12 +19,15 @@ read -r -a prms <<< "$(MAKEFLAGS= make -s --no-print-directory -f "$src/pipeline
   CASE="$src/data/cases/$case" RES=demo)"
 prm_args=()
 for f in "${prms[@]}"; do prm_args+=(--prm "$f"); done
-prm=${prms[0]}  # the defaults' file, which sets the time step
+prm=${prms[0]}  # the defaults' file
+# prm_value PATH [--default V]: the value of 'subsection/.../key' in the parameter files, the
+# last file's winning (pipeline/pulmo_prm.py, the scripts' one .prm reader)
+prm_value() { python3 "$src/pipeline/pulmo_prm.py" "${prms[@]}" --get "$@"; }
 for f in "$inputs/hex.vtu" "$inputs/valve.vtp" "$prm" "$build/bin/pulmo-fsi"; do
   [ -e "$f" ] || { echo "## fsi-valve bench: skipped ($f missing; \`make demo\` makes the inputs)"; exit 0; }
 done
 mkdir -p "$work"
-dt=$(awk '$1=="set" && $2=="time" && $3=="step" {print $5}' "$prm")
+dt=$(prm_value "time/time step")
 pressure=$(python3 -c "import json,sys;c=json.load(open(sys.argv[1]))['caps'];print('; '.join(x['name']+(': p_in' if x['tag']==2 else ': p_out') for x in c))" "$inputs/surface.quality.json")
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 fsi() {
@@ -57,7 +60,7 @@ PY
   INITIAL_C=$(python3 -c "print($4 * $open_fraction)") fsi "$w/prescribed" --set valve/motion=table \
     --set "valve/opening table=$w/table.csv"
 }
-open_fraction=$(awk '$1=="set" && $2=="open" && $3=="fraction" {v=$5} END {print (v == "" ? 1 : v)}' "${prms[@]}")
+open_fraction=$(prm_value "valve/open fraction" --default 1)  # pulmo-fsi's default
 load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 # The target's window: the Full FSI run of the validation (0.15-0.52 s from rest: closed,
 # opening, open, closing, closed). The opening window (from c = 0.01 at 0.176 s, 12 steps) is
@@ -69,7 +72,7 @@ python3 - "$work" "$load_before" "$load_after" <<'PY'
 import csv, json, sys
 w, lb, la = sys.argv[1:4]
 out = {"loadavg_before": lb, "loadavg_after": la, "target": 1.15}
-print("## fsi-valve: Full FSI step vs prescribed-motion step (issue 8)\n")
+print("## fsi-valve: Full FSI step vs prescribed-motion step\n")
 print("| window | run | steps (moving) | total [s] | assembly | level set | solve | valve ODE integrals |")
 print("|---|---|---|---|---|---|---|---|")
 for name in ("run", "opening"):

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# pulmo-fsi benchmark (make bench; not a test; issue 7 benchmark item, issue 11): structured
+# pulmo-fsi benchmark (make bench; not a test): structured
 # pipes at demo (~15 k hexahedra), half-thesis (~30 k) and thesis (~61 k, 260 k unknowns)
 # resolution, thesis parameters (dt 1e-4, GMRES 1e-5 + SIMPLE), a pulsatile pressure drop,
 # on 1 and 2 ranks; a moving valve on the thesis mesh (level-set share); the before/after
 # table of the optimisations (each switched by a parameter); the element kernel's CPU time.
 # Prints a Markdown section; writes WORK/bench.json. 28 min at load 12 on the 2 shared cores
-# with 10 + 5 steps (session 2); the defaults (8 + 4 steps, a 300-step long run) aim at < 20 min.
+# with 10 + 5 steps (2026-12-13, commit 7726920); the defaults (8 + 4 steps, a 300-step long run) aim at < 20 min.
 # Usage: bench.sh BUILD_DIR WORK_DIR [STEPS]
 set -euo pipefail
 build=$(cd "$1" && pwd)

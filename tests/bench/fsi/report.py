@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Turns bench.sh's pulmo-fsi runs into the Markdown section and bench.json (issue 11).
+"""Turns bench.sh's pulmo-fsi runs into the Markdown section and bench.json.
 
 Usage: report.py WORK_DIR. Reads WORK_DIR/runs.json (what bench.sh ran), each run's
 summary.json and monitor.csv, rss-*.txt, ksp-view.txt (matrix sizes of the Krylov solve),
@@ -201,8 +201,8 @@ if t:
     p("")
     p("| target | measured | met |")
     p("|---|---|---|")
-    rows = [("<= 1 s/step (issue 7)", "%.3f s" % m["step_s"], m["step_s"] <= 1.0),
-            ("<= 0.5 s/step (issue 11; stretch 0.3)", "%.3f s" % m["step_s"], m["step_s"] <= 0.5),
+    rows = [("<= 1 s/step", "%.3f s" % m["step_s"], m["step_s"] <= 1.0),
+            ("<= 0.5 s/step (stretch 0.3)", "%.3f s" % m["step_s"], m["step_s"] <= 0.5),
             ("parallel efficiency >= 75 %", "%.0f %%" % (100 * eff.get("thesis", 0)), eff.get("thesis", 0) >= 0.75),
             ("level set <= 5 % of a step (valve moving every step)",
              "%.1f %%" % (100 * res.get("level_set_share_valve_moving", 0)),

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Meshing benchmark (issue 4): wall time of pulmo-surface, pulmo-tetmesh and pulmo-tet2hex
+# Meshing benchmark: wall time of pulmo-surface, pulmo-tetmesh and pulmo-tet2hex
 # on the synthetic patients with the thesis and demo sizing presets, and the numbers of
 # thesis Table 3.1 with the cell size by distance from the valve (sizing_profile.py).
 #   bench.sh BUILD_DIR WORK_DIR   -> Markdown on stdout, WORK_DIR/bench.json

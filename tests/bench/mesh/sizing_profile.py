@@ -1,5 +1,5 @@
 """Cell diameter of a hexahedral mesh by distance from the valve plane and near the
-bifurcation (issue 4's "finest at the valve, coarsest at the bifurcation").
+bifurcation (the thesis's "finest at the valve, coarsest at the bifurcation", 3.1).
 Usage: pipeline/pvpython tests/bench/mesh/sizing_profile.py HEX.vtu CASE_DIR
 (HEX.vtu written with --set output/cell_diameter_array=true; CASE_DIR holds
 landmarks.json and truth.json of pulmo-synth, in mm). Prints a Markdown table and a JSON line."""

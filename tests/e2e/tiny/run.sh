@@ -41,7 +41,7 @@ fi
 # 4. tags, cell counts, finite WSS, the report
 /usr/bin/python3 "$here/check_outputs.py" "$run" "$here/bounds.json"
 
-# 5. the stage graph (issue 10): a changed valve-stage parameter reruns valve placement and
+# 5. the stage graph: a changed valve-stage parameter reruns valve placement and
 #    what follows only; a broken input stops the run at the stage that reads it, with that
 #    stage's message, and the earlier stages' outputs stay.
 graph() { make --no-print-directory -f "$src/pipeline/stages.mk" BUILD="$(dirname "$bin")" \

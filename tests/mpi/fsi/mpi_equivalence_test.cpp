@@ -1,4 +1,4 @@
-// pulmo-fsi on several ranks and across restarts (issue 7, checks):
+// pulmo-fsi on several ranks and across restarts:
 //  - a short run (pulsatile inlet pressure) at a tight linear tolerance (1e-10) on 1, 2
 //    and 3 ranks agrees to 1e-6 relative per field;
 //  - restart: a run stopped at step 10 and continued with --restart reproduces the

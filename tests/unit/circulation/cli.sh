@@ -4,6 +4,7 @@
 # its four files and the provenance pair.
 set -uo pipefail
 exe=$1
+src=$(cd "$(dirname "$0")/../../.." && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail=0
@@ -29,7 +30,9 @@ check_error 1 "unknown parameter" --set valves/pulmonary/Rmn=1
 check_error 3 "the model blew up" --set time/dt=0.02 --set time/adapt_substeps=false
 
 # --preset sets the defaults that --print-parameters shows.
-if "$exe" --preset baseline --print-parameters | grep -A30 "subsection LV" | grep -q "set V0 = 42"; then
+# (read back with pipeline/pulmo_prm.py, the scripts' one .prm reader)
+if "$exe" --preset baseline --print-parameters > "$work/baseline.prm" &&
+   [ "$(python3 "$src/pipeline/pulmo_prm.py" "$work/baseline.prm" --get chambers/LV/V0)" = 42 ]; then
   echo "ok: --preset baseline --print-parameters shows LV V0 = 42"
 else echo "FAIL: --preset baseline --print-parameters"; fail=1; fi
 

@@ -139,7 +139,7 @@ TEST(CirculationRun, RminZeroRunsOnTheFloorWithSubsteps) {
 }
 
 TEST(CirculationRun, PulmoThesisPresetMeetsTheThesisTiming) {
-  // Issue 6: at periodic state p_RV rises above p_AR_PUL at 0.1718 s and falls below at
+  // The thesis's timing (4.2): at periodic state p_RV rises above p_AR_PUL at 0.1718 s and falls below at
   // 0.4069 s (each within 2 ms); p_AR_PUL in [8, 30] mmHg over the beat, p_RV peak in
   // [20, 35], RV end-diastolic pressure below 8.
   const pc::Setup s = preset("pulmo-thesis");

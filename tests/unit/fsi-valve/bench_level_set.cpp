@@ -7,11 +7,11 @@
 #include <ctime>
 #include <random>
 
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 #include "test_meshes.hpp"
 
-using namespace pulmo::fsi::valve;
-namespace t = pulmo::fsi::valve::test;
+using namespace pulmo::valve_geometry;
+namespace t = pulmo::valve_geometry::test;
 using clock_type = std::chrono::steady_clock;
 
 namespace {

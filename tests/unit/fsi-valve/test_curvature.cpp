@@ -7,12 +7,12 @@
 #include <cstdio>
 #include <random>
 
-#include "solver/fsi/valve/surface_curvature.hpp"
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/surface_curvature.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 #include "test_meshes.hpp"
 
-using namespace pulmo::fsi::valve;
-namespace t = pulmo::fsi::valve::test;
+using namespace pulmo::valve_geometry;
+namespace t = pulmo::valve_geometry::test;
 
 namespace {
 

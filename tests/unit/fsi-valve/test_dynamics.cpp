@@ -1,6 +1,6 @@
 // The valve ODE (RK4 against the analytic solution, order, bounds) and its integrals
 // (fluid stress jump, mass, elastic) on surfaces where they are known; the sign checks of
-// issue 8 at the level of this library.
+// the Full FSI model at the level of this library.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,11 +10,12 @@
 
 #include "pipeline/errors.hpp"
 #include "solver/fsi/valve/valve_dynamics.hpp"
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 #include "test_meshes.hpp"
 
 using namespace pulmo::fsi::valve;
-namespace t = pulmo::fsi::valve::test;
+using namespace pulmo::valve_geometry;
+namespace t = pulmo::valve_geometry::test;
 
 namespace {
 
@@ -174,7 +175,7 @@ TEST(ValveRk4, DampingStabilityLimit) {
     else
       EXPECT_GT(std::abs(s.dc_dt), 1e-3) << "beta dt = " << beta * dt;
   }
-  EXPECT_NO_THROW(check_damping_step(600, 0.004));  // the demo calibration: beta dt = 2.4
+  EXPECT_NO_THROW(check_damping_step(600, 0.004));  // beta dt = 2.4, below the RK4 limit 2.785
   try {
     check_damping_step(600, 0.005);
     ADD_FAILURE() << "beta dt = 3 accepted";
@@ -326,7 +327,7 @@ TEST(ValveIntegrals, GrowingSphereFluidMassAndElastic) {
               sums.area / (inner + outer));
   EXPECT_NEAR(sums.area / (inner + outer), 1.0, 0.01);
   EXPECT_NEAR(sums.fluid / f_expected, 1.0, 0.01);
-  // Gauge-invariant force (fullfsi): 4 I O / (I + O) (p_in - p_out), I, O the half shells.
+  // Gauge-invariant force: 4 I O / (I + O) (p_in - p_out), I, O the half shells.
   EXPECT_NEAR(fluid_force(sums) / (4 * inner * outer / (inner + outer) * (p_in - p_out)), 1.0, 0.01);
   EXPECT_NEAR(sums.elastic / e_expected, 1.0, 0.01);
   EXPECT_NEAR(sums.mass / m_expected, 1.0, 0.01);

@@ -1,4 +1,4 @@
-// Issue 8 checks of the Full FSI valve model that need no fluid solve:
+// Checks of the Full FSI valve model that need no fluid solve:
 // - RK4 against the analytic solution of c'' + beta c' = a up to the bound c = 1, where
 //   the valve must stop at rest (kinematic contact) within one step of the analytic
 //   hitting time;
@@ -21,9 +21,10 @@
 #include "pipeline/units.hpp"
 #include "pipeline/vtk_io.hpp"
 #include "solver/fsi/valve/valve_dynamics.hpp"
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 
 using namespace pulmo::fsi::valve;
+using namespace pulmo::valve_geometry;
 namespace fs = std::filesystem;
 
 namespace {

@@ -7,12 +7,12 @@
 #include <random>
 #include <thread>
 
-#include "solver/fsi/valve/triangle_bvh.hpp"
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/triangle_bvh.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 #include "test_meshes.hpp"
 
-using namespace pulmo::fsi::valve;
-namespace t = pulmo::fsi::valve::test;
+using namespace pulmo::valve_geometry;
+namespace t = pulmo::valve_geometry::test;
 
 namespace {
 

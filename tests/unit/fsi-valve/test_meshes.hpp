@@ -11,9 +11,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 
-namespace pulmo::fsi::valve::test {
+namespace pulmo::valve_geometry::test {
 
 constexpr double pi = 3.14159265358979323846;
 
@@ -227,4 +227,4 @@ inline ValveSurface three_leaflets(double r, int n_radial, int n_angular, double
   return s;
 }
 
-}  // namespace pulmo::fsi::valve::test
+}  // namespace pulmo::valve_geometry::test

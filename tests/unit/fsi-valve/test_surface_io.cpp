@@ -19,11 +19,12 @@
 #include "pipeline/units.hpp"
 #include "pipeline/vtk_io.hpp"
 #include "solver/fsi/valve/valve_dynamics.hpp"
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 #include "test_meshes.hpp"
 
 using namespace pulmo::fsi::valve;
-namespace t = pulmo::fsi::valve::test;
+using namespace pulmo::valve_geometry;
+namespace t = pulmo::valve_geometry::test;
 namespace fs = std::filesystem;
 
 namespace {

@@ -1,6 +1,7 @@
 # pulmo-fsi unit tests. support/ holds the structured pipe meshes and the in-process
 # runner that the mpi, validation and bench folders of fsi reuse.
-add_library(pulmo_fsi_testsupport STATIC support/pipe_mesh.cpp support/run_case.cpp support/stage_pipe.cpp)
+add_library(pulmo_fsi_testsupport STATIC support/pipe_mesh.cpp support/run_case.cpp support/stage_pipe.cpp
+            support/disc_valve.cpp)
 target_include_directories(pulmo_fsi_testsupport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pulmo_fsi_testsupport PUBLIC pulmo_fsi GTest::gtest)
 target_compile_definitions(pulmo_fsi_testsupport PRIVATE PULMO_BINARY_DIR="${CMAKE_BINARY_DIR}")

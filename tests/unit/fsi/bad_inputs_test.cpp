@@ -1,4 +1,4 @@
-// Bad inputs to pulmo-fsi (issue 7, checks): each gives one clear message, exit code 1,
+// Bad inputs to pulmo-fsi: each gives one clear message, exit code 1,
 // before any time step, and no fields in the run folder.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// The implicit-velocity valve coupling (issue 8, 'valve/coupling' = implicit) on a mesh: a
+// The implicit-velocity valve coupling ('valve/coupling' = implicit) on a mesh: a
 // flat resistive disc across a pipe whose opening field is a uniform downstream
 // translation g, so that the valve is a piston. With the leaflet velocity in the resistive
 // term (eta > 0) and almost no valve mass, the fluid can only pass by moving the disc, and

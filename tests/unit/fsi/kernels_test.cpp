@@ -128,7 +128,7 @@ TEST(FsiKernels, NeumannFaceTractionIsMinusPressureTimesOutwardNormal) {
   EXPECT_EQ(sum, 0.0);
 }
 
-// The optimised kernel (node-pair sums, one scatter per cell; issue 11) against the
+// The optimised kernel (node-pair sums, one scatter per cell) against the
 // first, term-by-term implementation: a distorted hexahedron, a swirling u^{n-1}, with
 // and without valve terms, both viscous forms, with and without SUPG-PSPG. Same terms,
 // another summation order: agreement to rounding (1e-12 of the largest entry).
@@ -161,7 +161,7 @@ TEST(FsiKernels, OptimisedElementKernelMatchesReference) {
   }
 }
 
-// The leaflet-velocity part of the rhs (implicit valve coupling, issue 8): the full
+// The leaflet-velocity part of the rhs (implicit valve coupling): the full
 // element rhs is linear in u_Gamma, so rhs(u_Gamma) - rhs(0) must equal
 // valve_velocity_rhs, with and without SUPG-PSPG (1e-12 of the largest entry).
 TEST(FsiKernels, ValveVelocityRhsIsTheLeafletVelocityPartOfTheRhs) {

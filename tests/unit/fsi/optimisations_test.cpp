@@ -1,4 +1,4 @@
-// pulmo-fsi's speed-ups (issue 11) leave the results unchanged to solver tolerance: a short
+// pulmo-fsi's speed-ups leave the results unchanged to solver tolerance: a short
 // pulsatile run through a valve opening (a flat resistive disc swinging downstream, so the
 // band moves) with every optimisation off (preconditioner rebuilt every step, BoomerAMG at
 // hypre's defaults, MatSetValuesBlockedLocal for every cell, exact distance at every point of
@@ -7,7 +7,7 @@
 // default left preconditioning the tolerance bounds the preconditioned residual, so two
 // preconditioners would leave solutions that differ by about cond x tolerance). max |on - off|
 // over the velocity components / max |u|, and the same for p, must stay below 1e-6 (the bound
-// issue 7 sets for runs on other rank counts, whose preconditioners differ too); the "on" run
+// the MPI-equivalence test sets for runs on other rank counts, whose preconditioners differ too); the "on" run
 // must really have reused its preconditioner. The optimised element kernel is checked against
 // the reference one in kernels_test.cpp.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Steady Poiseuille flow in a straight pipe meshed by Pulmo's own stages (issue 7, checks):
+// Steady Poiseuille flow in a straight pipe meshed by Pulmo's own stages:
 // an open tube -> pulmo-surface (caps, tags, uniform remeshing) -> pulmo-tetmesh ->
 // pulmo-tet2hex -> pulmo-fsi, all run as the executables. Pressure-driven (inlet dp,
 // outlet 0): centreline velocity at mid-length and flow rate against Hagen-Poiseuille,

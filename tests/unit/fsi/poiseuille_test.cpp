@@ -1,4 +1,4 @@
-// Steady Poiseuille flow in a straight pipe (issue 7, checks): pressure-driven and
+// Steady Poiseuille flow in a straight pipe: pressure-driven and
 // flow-driven, centreline velocity and pressure drop within 2 % of
 //   u(r) = dp (R^2 - r^2) / (4 mu L),   Q = pi R^4 dp / (8 mu L)
 // on a moderate mesh, and the velocity error falling at Q1's second order under

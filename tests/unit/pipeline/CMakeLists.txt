@@ -14,3 +14,9 @@ pulmo_add_script_test(NAME unit.pipeline.xdmf_paraview LABELS unit
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/xdmf_paraview.sh $<TARGET_FILE:write-xdmf-example> 1)
 pulmo_add_script_test(NAME mpi.pipeline.xdmf_paraview_3ranks LABELS mpi
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/xdmf_paraview.sh $<TARGET_FILE:write-xdmf-example> 3)
+# pipeline/pulmo_prm.py, the scripts' one .prm reader: stdlib unittest.
+pulmo_add_script_test(NAME unit.pipeline.pulmo_prm LABELS unit
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_pulmo_prm.py)
+# No committed file holds the checkout's absolute path (or a machine path in data/).
+pulmo_add_script_test(NAME unit.pipeline.no_absolute_paths LABELS unit SKIP_RETURN_CODE 77
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/no_absolute_paths.sh ${CMAKE_SOURCE_DIR})

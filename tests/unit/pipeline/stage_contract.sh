@@ -7,6 +7,8 @@ bin=$1
 stage=$2
 fail=0
 tmp=$(mktemp -d)
+# prm_get FILE... --get PATH: a value of a .prm file (pipeline/pulmo_prm.py, the scripts' one reader)
+prm_get() { python3 "$(dirname "$0")/../../../pipeline/pulmo_prm.py" "$@"; }
 check() {  # check NAME EXPECTED_CODE COMMAND...
   local name=$1 want=$2; shift 2
   out=$("$@" 2>&1); code=$?
@@ -36,7 +38,8 @@ printf 'subsection physics\n  set density = 1200\nend\n' > "$tmp/case.prm"
 check two-prm-files 0 "$stage" --prm "$tmp/defaults.prm" --prm "$tmp/case.prm" --set time/steps=7 \
   -i "$tmp/in.txt" -o "$tmp/out/c.txt"
 grep -q "1200" "$tmp/out/c.txt" || { echo "FAIL two-prm-files: the second file's density is not used: $(cat "$tmp/out/c.txt")"; fail=1; }
-grep -q "set steps = 7" "$tmp/out/c.txt.used.prm" && grep -q "set mode = full-fsi" "$tmp/out/c.txt.used.prm" ||
+[ "$(prm_get "$tmp/out/c.txt.used.prm" --get time/steps)" = 7 ] &&
+  [ "$(prm_get "$tmp/out/c.txt.used.prm" --get valve/mode)" = full-fsi ] ||
   { echo "FAIL two-prm-files: used.prm lost a value"; fail=1; }
 check two-prm-files-reversed 0 "$stage" --prm "$tmp/case.prm" --prm "$tmp/defaults.prm" -i "$tmp/in.txt" -o "$tmp/out/d.txt"
 grep -q "1060" "$tmp/out/d.txt" || { echo "FAIL two-prm-files-reversed: the last file does not win: $(cat "$tmp/out/d.txt")"; fail=1; }

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "pipeline/errors.hpp"
 #include "pipeline/params.hpp"
 
@@ -106,4 +108,39 @@ TEST(Parameters, EditDistance) {
   EXPECT_EQ(pulmo::edit_distance("kitten", "sitting"), 3u);
   EXPECT_EQ(pulmo::edit_distance("", "abc"), 3u);
   EXPECT_EQ(pulmo::edit_distance("same", "same"), 0u);
+}
+
+TEST(Parameters, ChangesFromDefaultsListOnlyRealChanges) {
+  Parameters p = example();
+  p.read_string("subsection time\n  set dt = 0.0001\n  set beats = 12\nend\n"
+                "subsection valve\n  set centre = 0, 0.0, 1e-2\n  set mode = on-off\nend\n",
+                "case.prm");
+  p.set_assignment("output/plots=false");
+  const auto changes = p.changes_from_defaults();
+  // dt = 0.0001 and centre = 0, 0.0, 1e-2 equal their defaults as numbers: not changes.
+  ASSERT_EQ(changes.size(), 3u);
+  EXPECT_EQ(changes[0].path, "time/beats");
+  EXPECT_EQ(changes[0].value, "12");
+  EXPECT_EQ(changes[0].default_value, "10");
+  EXPECT_EQ(changes[0].from, "case.prm:3");
+  EXPECT_EQ(changes[1].path, "output/plots");
+  EXPECT_EQ(changes[1].from, "--set");
+  EXPECT_EQ(changes[2].path, "valve/mode");
+  EXPECT_EQ(changes[2].value, "on-off");
+}
+
+TEST(Parameters, PrmEntriesHonourSubsectionsWithoutDeclarations) {
+  const std::string file = ::testing::TempDir() + "/entries.prm";
+  {
+    std::ofstream out(file);
+    out << "subsection valve\n  set half thickness = 0.003  # eps\nend\n"
+           "subsection output\n  set half thickness = 7\nend\n"
+           "subsection valve\n  set half thickness = 0.002\nend\n";
+  }
+  const auto entries = pulmo::read_prm_entries(file);
+  EXPECT_EQ(entries.at("valve/half thickness").value, "0.002");  // the later assignment wins
+  EXPECT_EQ(entries.at("valve/half thickness").where, file + ":8");
+  EXPECT_EQ(entries.at("output/half thickness").value, "7");
+  EXPECT_EQ(entries.count("half thickness"), 0u);
+  EXPECT_THROW(pulmo::read_prm_entries(file + ".missing"), InputError);
 }

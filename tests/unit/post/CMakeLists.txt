@@ -15,3 +15,8 @@ pulmo_add_script_test(NAME unit.post.paraview_readback LABELS unit TIMEOUT 300
 pulmo_add_script_test(NAME unit.post.bad_inputs LABELS unit TIMEOUT 300
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs.sh ${CMAKE_BINARY_DIR}/bin)
 pulmo_add_test(NAME unit.post.valve_band SOURCES test_valve_band.cpp LIBS pulmo_post post_synthetic LABELS unit TIMEOUT 300)
+# pulmo-post's band equals pulmo-fsi's (one valve geometry, pipeline/valve).
+if(TARGET pulmo_fsi_testsupport)
+  pulmo_add_test(NAME unit.post.band_matches_solver SOURCES test_band_matches_solver.cpp
+    LIBS pulmo_post pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 120)
+endif()

@@ -1,6 +1,6 @@
 // pulmo-post against analytic answers: Q of rigid rotation and pure strain, Q against
 // VTK's vtkGradientFilter, control-volume means of a linear field, WSS of Poiseuille flow
-// through the whole run-folder reader, and the bad inputs of issue 9.
+// through the whole run-folder reader, and bad inputs.
 #include <gtest/gtest.h>
 #include <mpi.h>
 

@@ -1,4 +1,4 @@
-// pulmo-post's valve band metric (issue 7 check: share of the pressure drop across a
+// pulmo-post's valve band metric (Scenario Trial's check: share of the pressure drop across a
 // closed valve within |phi| <= eps + h of the leaflets) against exact answers on the
 // straight test pipe with a flat valve disc at z = 0.02 m: a pressure linear in z gives
 // the share (eps + h) / half_length; a pressure that is piecewise linear in z with its
@@ -66,9 +66,11 @@ struct BandCase {
     valve = pulmo::read_surface(run->valve_file(0));
     frame = valve_frame(valve, run->valve_file(0));
   }
-  ValveBandResult measure(const ValveBandSettings& s, vtkPolyData* step_valve = nullptr) const {
-    const ValveBandProbe probe(run->grid(), locator, frame, s, valve, "test band");
-    return probe.evaluate(run->read_fields(0).pressure, step_valve ? step_valve : valve.Get());
+  // The band of the step's valve file, measured on `step_valve_file` (default: the same).
+  ValveBandResult measure(const ValveBandSettings& s, const std::string& step_valve_file = "") const {
+    const ValveBandProbe probe(run->grid(), locator, frame, s, StepValves({run->valve_file(0)}), "test band");
+    return probe.evaluate(run->read_fields(0).pressure,
+                          StepValves({step_valve_file.empty() ? run->valve_file(0) : step_valve_file}));
   }
 };
 
@@ -119,7 +121,8 @@ TEST(ValveBand, ValveAwayFromTheLinesGivesNoLine) {
     x[2] += 0.015;
     moved->GetPoints()->SetPoint(i, x);
   }
-  const auto r = c.measure(settings(1e-3, 0.5e-3, 0.009), moved);
+  pulmo::write_surface(moved, c.dir + "/moved.vtp");
+  const auto r = c.measure(settings(1e-3, 0.5e-3, 0.009), c.dir + "/moved.vtp");
   EXPECT_EQ(r.lines, 0);
   EXPECT_TRUE(std::isnan(r.fraction));
 }

@@ -1,4 +1,4 @@
-// Folded triangles (issue 10: the resizing folded 3 triangles of patient-b's valve next to a
+// Folded triangles (on 2026-12-13, before commit 0e836e3, the resizing folded 3 triangles of patient-b's valve next to a
 // commissure, and pulmo-fsi refused its inconsistently oriented normals): the detector,
 // the local repair, and the refusals of pulmo-valve-open (a folded closed valve is an input
 // error; an opening that folds is repaired, or a numerical error when repair is off).

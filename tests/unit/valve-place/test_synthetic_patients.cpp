@@ -1,10 +1,10 @@
-// The checks of issue 5 against pulmo-synth's two patients (data/cases/patient-a|b) with
+// The valve placement checks against pulmo-synth's two patients (data/cases/patient-a|b) with
 // the committed landmarks (0.5 mm noise): only this test reads truth.json. Each patient is
 // placed twice: on a fine capped wall (pulmo-surface's defaults, or the test's fan capper)
 // and on the coarse demo-resolution wall that `make patient RES=demo` gives pulmo-valve-place
 // (data/patient-*-demo-surface.vtp, written by pulmo-surface with data/defaults/surface.demo.prm).
 // On the demo wall the closest-point resizing folded 3 triangles of patient-b's valve next
-// to a commissure, which pulmo-fsi refused (issue 10): no triangle may fold, closed or open,
+// to a commissure, which pulmo-fsi refused: no triangle may fold, closed or open,
 // and the normals must pass pulmo-fsi's own consistency test.
 #include <array>
 #include <cmath>

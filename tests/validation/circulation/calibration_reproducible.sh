@@ -7,24 +7,22 @@
 # slack absorbs another compiler's rounding).
 set -euo pipefail
 exe=$1 data=$2
+src=$(cd "$(dirname "$0")/../../.." && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$exe" --preset regazzoni2020 --calibrate "$data/pulmo-thesis.targets.json" -o "$work" --set output/plot=false
-python3 - "$work/calibration.json" "$work/summary.json" "$data/pulmo-thesis.prm" <<'PY'
+python3 - "$work/calibration.json" "$work/summary.json" "$data/pulmo-thesis.prm" "$src/pipeline" <<'PY'
 import json, sys
+sys.path.insert(0, sys.argv[4])
+import pulmo_prm  # the scripts' one .prm reader
 cal = json.load(open(sys.argv[1]))
 summary = json.load(open(sys.argv[2]))
-shipped, sections = {}, []
-for raw in open(sys.argv[3]):
-    line = raw.split('#')[0].strip()
-    if line.startswith('subsection '): sections.append(line[11:].strip())
-    elif line == 'end': sections.pop()
-    elif line.startswith('set '):
-        key, value = line[4:].split('=', 1)
-        try:
-            shipped['/'.join(sections + [key.strip()])] = float(value)
-        except ValueError:
-            pass  # booleans and texts: not fitted
+shipped = {}
+for key, value in pulmo_prm.read(sys.argv[3]).items():  # {'subsection/.../key': value}
+    try:
+        shipped[key] = float(value)
+    except ValueError:
+        pass  # booleans and texts: not fitted
 failed = False
 for t in cal['targets']:
     print(f"target {t['target']}: achieved {t['achieved']} -> {'met' if t['met'] else 'NOT MET'}")

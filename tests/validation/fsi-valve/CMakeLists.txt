@@ -1,4 +1,4 @@
-# Scenario Full FSI (issue 8) at demo resolution: long pulmo-fsi runs (make validate; never
+# Scenario Full FSI at demo resolution: long pulmo-fsi runs (make validate; never
 # part of make test). full_fsi.sh runs the case's calibrated valve parameters, the half time
 # step and eta = 1 / eta = 0, then full_fsi_checks.py (event checks, thesis figure 4.11 PNG).
 # Skipped (77) without the case's demo inputs (make patient CASE=... RES=demo).

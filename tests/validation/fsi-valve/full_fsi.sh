@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Scenario Full FSI validation (issue 8, thesis 4.4): pulmo-fsi with valve/motion = full-fsi
+# Scenario Full FSI validation (thesis 4.4): pulmo-fsi with valve/motion = full-fsi
 # and the calibrated valve parameters (data/cases/<case>/fsi.<res>.prm over data/defaults/), pulmo-thesis
 # boundary pressures, systole and early diastole, on the demo-resolution inputs of the case
 # (hex.vtu, valve.vtp, circulation/bc.csv as `make patient` makes them), then
@@ -24,8 +24,9 @@ read -r -a prms <<< "$(MAKEFLAGS= make -s --no-print-directory -f "$src/pipeline
   CASE="$src/data/cases/$case" RES="$res")"
 prm_args=()
 for f in "${prms[@]}"; do prm_args+=(--prm "$f"); done
-# prm_value KEY WORDS...: the value a 'set KEY = v' line gives, the last file's winning
-prm_value() { awk -v k="$*" '$1=="set" {line=$0; sub(/^[ \t]*set[ \t]+/, "", line); split(line, kv, / = /); if (kv[1]==k) v=kv[2]} END {print v}' "${prms[@]}"; }
+# prm_value PATH [--default V]: the value of 'subsection/.../key' in the parameter files, the
+# last file's winning (pipeline/pulmo_prm.py, the scripts' one .prm reader)
+prm_value() { python3 "$src/pipeline/pulmo_prm.py" "${prms[@]}" --get "$@"; }
 exe="$build/bin/pulmo-fsi"
 for f in "$inputs/hex.vtu" "$inputs/valve.vtp" "$inputs/circulation/bc.csv" "${prms[@]}" "$exe"; do
   [ -e "$f" ] || { echo "full_fsi: $f is missing (make patient CASE=data/cases/$case RES=$res; skipped)"; exit 77; }
@@ -33,7 +34,7 @@ done
 work="$build/tests/fsi-valve-validation/$case"
 mkdir -p "$work"
 pressure=$(python3 -c "import json,sys;c=json.load(open(sys.argv[1]))['caps'];print('; '.join(x['name']+(': p_in' if x['tag']==2 else ': p_out') for x in c))" "$inputs/surface.quality.json")
-dt=$(prm_value time step)
+dt=$(prm_value "time/time step")
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 run_key() {  # the parameter files' settings (comments aside) and the run's own, hashed
   { grep -hv -E '^[[:space:]]*(#|$)' "${prms[@]}"; printf '%s\n' "$@" "${FULL_FSI_T1:-0.52}"; } | sha1sum | cut -c1-16
@@ -74,7 +75,7 @@ cont() {  # cont NAME --set ... : continue NAME to FULL_FSI_T2
   [ -f "$work/$name/summary.json" ] && still_moving "$work/$name" || return 0
   FULL_FSI_T1=${FULL_FSI_T2:-0.64} run "$name-cont" "$@" --restart "$work/$name"
 }
-cal_eta=$(prm_value velocity fraction)
+cal_eta=$(prm_value "valve/velocity fraction" --default "")  # empty when unset, as before
 for r in ${FULL_FSI_RUNS:-calibrated half-dt eta1 eta0 eta0.1}; do
   case $r in
     calibrated) run calibrated; cont calibrated ;;

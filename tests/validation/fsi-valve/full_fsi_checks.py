@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Checks of Scenario Full FSI (issue 8) on finished pulmo-fsi runs, and the thesis figure
+"""Checks of Scenario Full FSI on finished pulmo-fsi runs, and the thesis figure
 4.11 comparison plot. Standard library + gnuplot.
 
   full_fsi_checks.py --bc bc.csv --case NAME --calibrated RUN [--half-dt RUN]
@@ -26,6 +26,9 @@ import sys
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..",
                                 "solver", "fsi", "valve", "calibrate"))
 from calibrate_valve import event_checks, inversions, read_csv  # noqa: E402
+# the scripts' one .prm reader (pipeline/pulmo_prm.py)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "pipeline"))
+import pulmo_prm  # noqa: E402
 
 TARGETS_MS = ((40, 110), (25, 60))  # opening, closing (thesis 4.4.1 bounds of the issue)
 
@@ -66,19 +69,15 @@ def run_data(folder):
                 mon[k] += [more[k][i] for i in keep]
         t0 = mon["t"][0] - (mon["t"][1] - mon["t"][0])
         summary = dict(summary, valve_events=events_of([t0] + mon["t"], [0.0] + mon["c"]), continued=cont)
-    prm = {}
-    for line in open(os.path.join(folder, "fsi.used.prm")):
-        w = line.strip().split(" = ")
-        if len(w) == 2 and w[0].startswith("set "):
-            prm[w[0][4:]] = w[1]
+    prm = pulmo_prm.read(os.path.join(folder, "fsi.used.prm"))  # {'subsection/key': value}
     return summary, mon, prm
 
 
 def check_run(name, folder, rise, fall, results):
     summary, mon, prm = run_data(folder)
     ev = summary["valve_events"]
-    r = {"folder": folder, "events": ev, "eta": float(prm.get("velocity fraction", "nan")),
-         "dt": float(prm.get("time step", "nan")), "mean_step_s": summary.get("mean_step_s")}
+    r = {"folder": folder, "events": ev, "eta": float(prm.get("valve/velocity fraction", "nan")),
+         "dt": float(prm.get("time/time step", "nan")), "mean_step_s": summary.get("mean_step_s")}
     first_open = next((t for t, c in zip(mon["t"], mon["c"]) if c > 0), None)
     # Informative (not one of the issue's checks): when c, after being fully open, first
     # drops below 0.95 -- the visible start of the closing, against the inversion.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Scenario Trial validation (issue 7, thesis 4.3): the whole pipeline on a synthetic patient
+# Scenario Trial validation (thesis 4.3): the whole pipeline on a synthetic patient
 # at demo resolution (pulmo-circulation preset pulmo-thesis -> boundary pressures,
 # pulmo-surface ... pulmo-valve-open -> mesh and valve, pulmo-fsi with the prescribed
 # instantaneous valve of data/defaults/fsi-trial.<RES>.prm, pulmo-post), i.e.

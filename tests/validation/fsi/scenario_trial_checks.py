@@ -1,11 +1,16 @@
-"""The checks of issue 7's Scenario Trial validation on a pipeline run folder
+"""The checks of the Scenario Trial validation on a pipeline run folder
 runs/<case>/<RES>/ (trial/ from pulmo-fsi, trial-post/ from pulmo-post, circulation/bc.csv,
 surface.quality.json): prints each figure, writes them to a JSON file, exits 1 when a
 check fails. See scenario_trial.sh for what is checked. Standard library only."""
 import csv
 import json
 import math
+import os
 import sys
+
+# the scripts' one .prm reader (pipeline/pulmo_prm.py)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "pipeline"))
+import pulmo_prm  # noqa: E402
 
 MMHG = 133.322
 SLICE_MIN, SLICE_MAX = 0.4, 2.0      # m/s, peak |u| on the slice in systole
@@ -34,13 +39,13 @@ def interpolate(ts, vs, t):
 
 
 def pressure_map(used_prm):
-    """'set pressure = inlet: p_in; outlet_1: p_out' of the solver's used parameters."""
-    for line in open(used_prm):
-        s = line.strip()
-        if s.startswith("set pressure") and "=" in s:
-            items = s.split("=", 1)[1].split(";")
-            return {k.strip(): v.strip() for k, v in (i.split(":", 1) for i in items if ":" in i)}
-    sys.exit(f"scenario_trial: {used_prm} has no 'set pressure' line")
+    """'boundary conditions/pressure = inlet: p_in; outlet_1: p_out' of the solver's used
+    parameters, as {boundary: bc.csv column or number}."""
+    value = pulmo_prm.get(used_prm, "boundary conditions/pressure")
+    if value is None:
+        sys.exit(f"scenario_trial: {used_prm} sets no 'boundary conditions/pressure'")
+    items = value.split(";")
+    return {k.strip(): v.strip() for k, v in (i.split(":", 1) for i in items if ":" in i)}
 
 
 def opening_at(monitor, t, dt):

@@ -1,10 +1,10 @@
 // Placement errors against landmark noise from 0 to 1 mm on pulmo-synth's two patients
-// (issue 5): the exact landmarks of truth.json perturbed here with fixed seeds by the same
+//: the exact landmarks of truth.json perturbed here with fixed seeds by the same
 // model as pulmo-synth (each point by a random vector of RMS length `noise`, the ring
 // normal tilted by noise / ring radius). Prints a Markdown table, for the fine wall (the
 // test's fan capper on pulmo-synth's surface) and for the coarse demo-resolution wall that
 // `make patient RES=demo` gives (tests/unit/valve-place/data/patient-*-demo-surface.vtp),
-// with the triangles the resizing folded before the repair and left in the valve (issue 10).
+// with the triangles the resizing folded before the repair and left in the valve.
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -98,7 +98,7 @@ TEST(ValvePlacement, ErrorsAgainstLandmarkNoise) {
       // The written valve is never folded (what is left is repaired, or the stage refuses).
       EXPECT_EQ(folded_max, 0);
       // The resizing itself folds nothing on the demo walls (where patient-b's valve folded 3
-      // triangles before issue 10's fix) nor on the fine walls up to 0.25 mm of noise; beyond
+      // triangles before commit 0e836e3, 2026-12-13) nor on the fine walls up to 0.25 mm of noise; beyond
       // that a few slivers next to a commissure can still fold and the repair unfolds them
       // (the closest-point resizing folded 1-9 triangles in 38 of these 50 fine-wall runs).
       if (wall == "demo" || noise <= 0.25) {

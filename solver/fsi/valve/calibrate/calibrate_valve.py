@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Calibration of the Full FSI valve model of pulmo-fsi (issue 8, thesis 4.4).
+"""Calibration of the Full FSI valve model of pulmo-fsi (thesis 4.4).
 
 Searches the valve damping beta, the elasticity gamma, the density factor s and the leaflet
 velocity fraction eta of one case so that the valve's opening and closing times fall in
@@ -36,6 +36,10 @@ import json
 import os
 import subprocess
 import sys
+
+# the scripts' one .prm reader (pipeline/pulmo_prm.py)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "..", "pipeline"))
+import pulmo_prm  # noqa: E402
 
 
 def read_csv(path):
@@ -331,6 +335,12 @@ def fit_force(mon, shape, bc, k_prior):
     return k
 
 
+def evaluation_name(folder):
+    """An evaluation's folder as calibration.json records it: its name inside OUT (eval-<hash>),
+    never the machine's absolute path, so that the file can be committed and read elsewhere."""
+    return os.path.basename(os.path.normpath(folder))
+
+
 def evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall):
     """One 3D evaluation, recorded in cal["evaluations"] (a run folder with summary.json is
     reused; a new run counts against --max-3d). Returns None once that budget is spent, else
@@ -342,14 +352,14 @@ def evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fal
         budget["new_runs"] += 1
     res = run_3d(args, p, eta, consts)
     if res is None:
-        ev = {"folder": folder, "params": p, "eta": eta, "failed": True}
+        ev = {"folder": evaluation_name(folder), "params": p, "eta": eta, "failed": True}
         cal["evaluations"].append(ev)
         return ev
     folder, mon = res
     evs = events(mon["t"], mon["c"])
     pen = score(evs, targets, rise, fall)[0]
     cal["k"] = fit_force(mon, shape, bc, cal["k"])
-    ev = {"folder": folder, "params": p, "eta": eta, "penalty": pen, "events": evs, "k_fit": cal["k"],
+    ev = {"folder": evaluation_name(folder), "params": p, "eta": eta, "penalty": pen, "events": evs, "k_fit": cal["k"],
           "checks_failed": failed_checks(evs, targets, rise, fall)}
     cal["evaluations"].append(ev)
     return ev
@@ -392,21 +402,20 @@ def main():
     bc = read_csv(os.path.join(args.run, "circulation", "bc.csv"))
     rise, fall = inversions(bc)
     consts = {"t0": args.t0, "t1": args.t1, "dt": args.dt, "eps": 2.5e-3, "rho": 1060.0}
-    for name in args.prm:  # in order: a later file overrides
-        for w in (line.split() for line in open(name)):
-            if len(w) >= 4 and w[0] == "set" and " ".join(w[1:3]) == "half thickness":
-                consts["eps"] = float(w[-1])
-            if len(w) >= 4 and w[0] == "set" and w[1] == "density" and w[2] == "=":  # not 'density factor'
-                consts["rho"] = float(w[-1])
-            if len(w) >= 4 and w[0] == "set" and w[1] == "coupling":
-                consts["coupling"] = w[-1]
-            if len(w) >= 5 and w[0] == "set" and " ".join(w[1:3]) == "open fraction":
-                consts["open_fraction"] = float(w[-1])
+    prm = pulmo_prm.read(*args.prm)  # in order: a later file overrides
+    consts["eps"] = pulmo_prm.get_float(prm, "valve/half thickness", consts["eps"])
+    consts["rho"] = pulmo_prm.get_float(prm, "physics/density", consts["rho"])
+    if "valve/coupling" in prm:
+        consts["coupling"] = prm["valve/coupling"]
+    if "valve/open fraction" in prm:
+        consts["open_fraction"] = pulmo_prm.get_float(prm, "valve/open fraction")
     h0 = shape.h0_bound - args.h0_margin
     print("calibrate-valve: %s: min over c of mean(H - H_hat) = %.1f 1/m -> H0 = %.1f 1/m; dp inverts at %s s, %s s"
           % (args.run, shape.h0_bound, h0, rise, fall), flush=True)
     cal_path = os.path.join(args.out, "calibration.json")
     cal = json.load(open(cal_path)) if os.path.exists(cal_path) else {"evaluations": []}
+    for e in cal["evaluations"]:  # files written before evaluation_name() held absolute paths
+        e["folder"] = evaluation_name(e["folder"])
     cal.setdefault("k", [0.5, 0.5, 0.5, 0.5])
     for e in cal["evaluations"]:  # the stored events under this version's score
         if not e.get("failed"):
@@ -427,8 +436,7 @@ def main():
         p = {"beta": beta, "gamma": gamma, "s": s_, "h0": h0}
         if len(values) > 4:
             p["f"] = values[4]  # the open fraction, else the parameter files' value
-        folder = os.path.join(args.out, tag_of(p, eta, consts))
-        if any(e["folder"] == folder for e in cal["evaluations"]):
+        if any(e["folder"] == tag_of(p, eta, consts) for e in cal["evaluations"]):
             continue
         ev = evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall)
         if ev is None or ev.get("failed"):
@@ -452,7 +460,7 @@ def main():
         # The next 3D candidate: the best proxy parameters with the first eta not yet run.
         p = best["params"]
         done = {e["folder"] for e in cal["evaluations"]}
-        eta = next((e for e in etas if os.path.join(args.out, tag_of(p, e, consts)) not in done), None)
+        eta = next((e for e in etas if tag_of(p, e, consts) not in done), None)
         if eta is None:
             break
         ev = evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fall)
@@ -484,7 +492,7 @@ def main():
     json.dump(cal, open(cal_path, "w"), indent=1)
     with open(os.path.join(args.out, "valve.prm"), "w") as f:
         f.write("# Full FSI valve parameters calibrated by solver/fsi/valve/calibrate/calibrate_valve.py on %s\n"
-                % args.run)
+                % os.path.relpath(args.run))
         f.write("subsection valve\n")
         for s in fsi_sets(p, chosen["eta"]):
             k, v = s.split("=")

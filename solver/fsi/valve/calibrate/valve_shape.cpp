@@ -10,7 +10,7 @@
 
 #include "pipeline/errors.hpp"
 #include "solver/fsi/valve/valve_dynamics.hpp"
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 
 int main(int argc, char** argv) {
   if (argc < 2 || std::string(argv[1]) == "--help") {
@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
   try {
     const std::string file = argv[1];
     const int n = argc > 2 ? std::stoi(argv[2]) : 20;
-    const auto surface = pulmo::fsi::valve::read_valve_surface(file, true);
+    const auto surface = pulmo::valve_geometry::read_valve_surface(file, true);
     const auto rows = pulmo::fsi::valve::tabulate_valve_shape(surface, n);
     std::printf("c,area,curvature_change,opening_flux,min_change,max_change\n");
     for (const auto& r : rows)

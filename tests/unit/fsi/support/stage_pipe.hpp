@@ -1,4 +1,4 @@
-// A straight pipe meshed by Pulmo's own stages, for pulmo-fsi's Poiseuille checks (issue 7):
+// A straight pipe meshed by Pulmo's own stages, for pulmo-fsi's Poiseuille checks:
 // an open tube surface (written here, as a segmentation would export it) -> pulmo-surface
 // (caps, tags wall 1 / inlet 2 / outlet 3, uniform remeshing) -> pulmo-tetmesh ->
 // pulmo-tet2hex; then pulmo-fsi run as an executable, its last state read back from

@@ -7,7 +7,7 @@
 
 #include <Eigen/Core>
 
-namespace pulmo::fsi::valve {
+namespace pulmo::valve_geometry {
 
 // Which part of a triangle holds the closest point.
 enum class TriangleFeature : int {
@@ -78,4 +78,4 @@ class TriangleBvh {
   std::vector<std::array<Eigen::Vector3d, 3>> packed_;  // vertices per slot (cache-friendly)
 };
 
-}  // namespace pulmo::fsi::valve
+}  // namespace pulmo::valve_geometry

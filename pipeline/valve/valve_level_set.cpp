@@ -9,11 +9,11 @@
 #include <utility>
 
 #include "pipeline/errors.hpp"
-#include "solver/fsi/valve/surface_curvature.hpp"
-#include "solver/fsi/valve/triangle_bvh.hpp"
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/surface_curvature.hpp"
+#include "pipeline/valve/triangle_bvh.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 
-namespace pulmo::fsi::valve {
+namespace pulmo::valve_geometry {
 
 struct ValveLevelSet::Impl {
   Impl(const ValveSurface& s, const ValveLevelSetOptions& o)
@@ -356,4 +356,4 @@ double smeared_delta(double phi, double eps) {
   return (1.0 + std::cos(pi * phi / eps)) / (2.0 * eps);
 }
 
-}  // namespace pulmo::fsi::valve
+}  // namespace pulmo::valve_geometry

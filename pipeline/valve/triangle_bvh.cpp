@@ -1,4 +1,4 @@
-#include "solver/fsi/valve/triangle_bvh.hpp"
+#include "pipeline/valve/triangle_bvh.hpp"
 
 #include <algorithm>
 #include <limits>
@@ -6,7 +6,7 @@
 
 #include "pipeline/errors.hpp"
 
-namespace pulmo::fsi::valve {
+namespace pulmo::valve_geometry {
 namespace {
 
 constexpr int leaf_size = 4;
@@ -238,4 +238,4 @@ bool TriangleBvh::any_within(const Eigen::Vector3d& p, double distance_squared) 
   return false;
 }
 
-}  // namespace pulmo::fsi::valve
+}  // namespace pulmo::valve_geometry

@@ -19,10 +19,10 @@
 #include "pipeline/schemas.hpp"
 #include "pipeline/units.hpp"
 #include "pipeline/vtk_io.hpp"
-#include "solver/fsi/valve/surface_curvature.hpp"
-#include "solver/fsi/valve/valve_geometry.hpp"
+#include "pipeline/valve/surface_curvature.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 
-namespace pulmo::fsi::valve {
+namespace pulmo::valve_geometry {
 namespace {
 
 // A valve in metres spans a few centimetres; outside these bounds the file is almost
@@ -159,7 +159,7 @@ void check_valve_surface(const ValveSurface& s, bool need_opening_field) {
 }
 
 ValveSurface valve_surface_from_polydata(vtkPolyData* data, const std::string& source,
-                                         bool need_opening_field) {
+                                         bool need_opening_field, ValveArrays arrays) {
   ValveSurface s;
   s.source = source;
   if (!data || data->GetNumberOfPoints() == 0 || data->GetNumberOfPolys() == 0)
@@ -175,7 +175,7 @@ ValveSurface valve_surface_from_polydata(vtkPolyData* data, const std::string& s
   } else {
     log::info("valve '{}' has no LengthUnit field data: assuming metres", source);
   }
-  schema::check_valve_surface(data, source, need_opening_field);
+  if (arrays == ValveArrays::schema) schema::check_valve_surface(data, source, need_opening_field);
 
   const vtkIdType n = data->GetNumberOfPoints();
   s.closed_points.resize(n);
@@ -199,12 +199,17 @@ ValveSurface valve_surface_from_polydata(vtkPolyData* data, const std::string& s
     s.triangles.push_back({static_cast<int>(ids[0]), static_cast<int>(ids[1]), static_cast<int>(ids[2])});
   }
 
-  s.leaflet_id = scalars_of<int>(require_array(data, source, schema::leaflet_id, 1), source,
-                                 schema::leaflet_id);
-  s.attachment = scalars_of<char>(require_array(data, source, schema::attachment, 1), source,
-                                  schema::attachment);
-  s.free_edge = scalars_of<char>(require_array(data, source, schema::free_edge, 1), source,
-                                 schema::free_edge);
+  // The shape alone needs none of these three: the free-edge rule of the signed distance
+  // follows the surface's own boundary edges, and a missing LeafletId puts every triangle
+  // in one search tree.
+  const auto optional_array = [&](const char* name) -> vtkDataArray* {
+    if (arrays == ValveArrays::schema) return require_array(data, source, name, 1);
+    vtkDataArray* a = data->GetPointData()->GetArray(name);
+    return a && a->GetNumberOfComponents() == 1 ? a : nullptr;
+  };
+  if (vtkDataArray* a = optional_array(schema::leaflet_id)) s.leaflet_id = scalars_of<int>(a, source, schema::leaflet_id);
+  if (vtkDataArray* a = optional_array(schema::attachment)) s.attachment = scalars_of<char>(a, source, schema::attachment);
+  if (vtkDataArray* a = optional_array(schema::free_edge)) s.free_edge = scalars_of<char>(a, source, schema::free_edge);
   for (auto* flags : {&s.attachment, &s.free_edge})
     for (char& v : *flags) v = v != 0 ? 1 : 0;
   s.closed_normals = vectors_of(require_array(data, source, schema::normals, 3), source, schema::normals);
@@ -294,4 +299,4 @@ void write_valve_surface(const ValveSurface& s, double c, const std::string& pat
   write_surface(data, path);
 }
 
-}  // namespace pulmo::fsi::valve
+}  // namespace pulmo::valve_geometry

@@ -2,6 +2,8 @@
 // 2.5.2): the leaflet surface at opening coefficient c, its narrow-band signed distance,
 // the smeared delta, the normal, the closest-point extension of the opening field g, and
 // the curvature. No PETSc and no MPI here: pure functions of the surface and a point.
+// One definition for both wings: pulmo-fsi's resistive band and pulmo-post's band probe
+// (the share of the pressure drop within the leaflets' layer) measure the same phi.
 //
 // Conventions (model-notes sections 3 and 4): lengths in metres; the valve's normals point
 // downstream, so phi > 0 downstream; where the closest point lies on the leaflet's free
@@ -17,6 +19,7 @@
 // see surface_curvature.hpp) and interpolated barycentrically at the closest point.
 #pragma once
 #include <array>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -26,7 +29,7 @@
 
 class vtkPolyData;
 
-namespace pulmo::fsi::valve {
+namespace pulmo::valve_geometry {
 
 // The valve as read from valve.vtp (pipeline/README.md, valve surface).
 struct ValveSurface {
@@ -37,7 +40,7 @@ struct ValveSurface {
   std::vector<char> free_edge;                    // FreeEdge
   std::vector<char> attachment;                   // Attachment
   std::string source;                             // file, for messages
-  // Added by fsi-valve: the file's unit point normals (downstream) of the closed surface.
+  // The file's unit point normals (downstream) of the closed surface.
   // read_valve_surface orients every triangle so that its winding normal agrees with them.
   std::vector<Eigen::Vector3d> closed_normals;
 };
@@ -46,20 +49,27 @@ struct ValveSurface {
 // non-triangles, a zero opening field where one is needed, NaN coordinates).
 ValveSurface read_valve_surface(const std::string& path, bool need_opening_field);
 
-// Added by fsi-valve. The same checks on a surface already in memory (`source` names it
-// in messages): arrays LeafletId, Attachment, FreeEdge, Normals (3) and, when
+// What a reader needs of a valve polydata: the whole valve.vtp schema (pulmo-fsi's input),
+// or the shape only (a step's valve-NNNNNN.vtp that pulmo-post measures distances to):
+// points, triangles and their orientation (Normals), with LeafletId, Attachment and
+// FreeEdge taken where present.
+enum class ValveArrays { schema, shape };
+
+// The same checks on a surface already in memory (`source` names it in messages): arrays
+// LeafletId, Attachment, FreeEdge (schema only), Normals (3) and, when
 // need_opening_field, OpenDisplacement (3, not zero everywhere); triangles only; finite
 // values; no degenerate triangles; LengthUnit "m" (absent: metres assumed, logged) and
 // a plausible size in metres. Triangles are re-wound to agree with Normals.
 ValveSurface valve_surface_from_polydata(vtkPolyData* data, const std::string& source,
-                                         bool need_opening_field);
+                                         bool need_opening_field,
+                                         ValveArrays arrays = ValveArrays::schema);
 
-// Added by fsi-valve. The checks of valve_surface_from_polydata on a ValveSurface built
+// The checks of valve_surface_from_polydata on a ValveSurface built
 // in code (tests, synthetic valves): sizes agree, indices valid, values finite, triangles
 // not degenerate. Throws InputError naming surface.source.
 void check_valve_surface(const ValveSurface& surface, bool need_opening_field);
 
-// Added by fsi-valve. The valve at opening coefficient c as a polydata ready to write
+// The valve at opening coefficient c as a polydata ready to write
 // (points closed + c g, the schema's point arrays, Normals of the current shape,
 // LengthUnit "m"); write_valve_surface writes it atomically (valve-NNNNNN.vtp).
 vtkSmartPointer<vtkPolyData> valve_polydata(const ValveSurface& surface, double c);
@@ -73,14 +83,14 @@ struct BandSample {
   Eigen::Vector3d g{0, 0, 0};           // closest-point extension of the opening field [m]
   double curvature = 0;                 // H = -div n at the closest point, current shape [1/m]
   double reference_curvature = 0;       // H-hat at the same material point, closed shape [1/m]
-  // Added by fsi-valve: where the closest point is.
+  // Where the closest point is.
   Eigen::Vector3d closest_point{0, 0, 0};  // on the current surface [m]
   int triangle = -1;                    // index into ValveSurface::triangles (-1: none found)
   int leaflet = -1;                     // LeafletId of the nearest vertex of that triangle
   bool on_boundary = false;             // closest point on the surface's boundary (free edge)
 };
 
-// Added by fsi-valve: what ValveLevelSet computes at each update.
+// What ValveLevelSet computes at each update.
 struct ValveLevelSetOptions {
   // Curvature of the current shape at every update (needed by the elastic term of the
   // full-FSI ODE only; prescribed-motion runs may switch it off to save the fit, and then
@@ -95,7 +105,7 @@ struct ValveLevelSetOptions {
 // The surface at one opening coefficient c: points = closed + c g, with a search
 // structure built once per update. Thread-safe for concurrent evaluate() calls.
 //
-// (fsi-valve) Cost, valve of ~3000 triangles: update() ~1.6 ms (refit of one box tree per
+// Cost, valve of ~3000 triangles: update() ~1.6 ms (refit of one box tree per
 // leaflet, normals, curvature fit); evaluate_in_band / evaluate_many ~0.6 us per band
 // point. evaluate() computes the exact distance even far from the valve: in the bounding
 // box of an open valve, where most points are out of the band, use near() per cell and
@@ -114,7 +124,6 @@ class ValveLevelSet {
   std::array<double, 6> bounding_box(double margin) const;  // xmin, xmax, ymin, ymax, zmin, zmax
   BandSample evaluate(const Eigen::Vector3d& x, double eps) const;
 
-  // ---- Added by fsi-valve ----
   ValveLevelSet(const ValveSurface& surface, const ValveLevelSetOptions& options);
 
   // Like evaluate, but only searches within eps: for a point farther than eps from the
@@ -150,4 +159,10 @@ class ValveLevelSet {
 // Smeared Dirac delta of half-thickness eps (thesis eq. 2.4), [1/m]; integrates to 1 across.
 double smeared_delta(double phi, double eps);
 
-}  // namespace pulmo::fsi::valve
+// With several valve surfaces, a point's phi is that of the nearest one: the smaller
+// |phi| of `current` (NaN: none yet) and `candidate`; on a tie the current one stays.
+inline double nearer_phi(double current, double candidate) {
+  return current != current || std::abs(candidate) < std::abs(current) ? candidate : current;
+}
+
+}  // namespace pulmo::valve_geometry

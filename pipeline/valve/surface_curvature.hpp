@@ -22,7 +22,7 @@
 
 #include <Eigen/Core>
 
-namespace pulmo::fsi::valve {
+namespace pulmo::valve_geometry {
 
 // Angle-weighted vertex normals (Thuermer and Wuethrich), unit, oriented by the triangles'
 // winding (counter-clockwise seen from the normal's side); face unit normals and areas.
@@ -52,4 +52,4 @@ class SurfaceCurvature {
   std::vector<int> one_ring_offsets_, one_ring_;
 };
 
-}  // namespace pulmo::fsi::valve
+}  // namespace pulmo::valve_geometry

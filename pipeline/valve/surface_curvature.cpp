@@ -1,4 +1,4 @@
-#include "solver/fsi/valve/surface_curvature.hpp"
+#include "pipeline/valve/surface_curvature.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
-namespace pulmo::fsi::valve {
+namespace pulmo::valve_geometry {
 namespace {
 
 // Fewest points (vertex included) a two-ring must hold before the three-ring is used:
@@ -199,4 +199,4 @@ void SurfaceCurvature::compute(const std::vector<Eigen::Vector3d>& points,
   }
 }
 
-}  // namespace pulmo::fsi::valve
+}  // namespace pulmo::valve_geometry
