@@ -4,6 +4,8 @@
 #   expected/     the stored expected outputs (written only by `make golden-update`)
 #   tolerances/   <output>.json, the per-field tolerance file pulmo-compare reads
 #   np            optional: the number of MPI ranks to run the stage with
+# An args file that names {shared} (../shared/data beside the checkout: surfaces Pulmo may not
+# redistribute) is skipped, with its reason, in a clone without it.
 # Adding a case is adding a folder: this function registers every one it finds.
 function(pulmo_add_golden_tests)
   file(GLOB case_args CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/golden/*/*/args)
@@ -25,6 +27,6 @@ function(pulmo_add_golden_tests)
       COMMAND bash ${CMAKE_SOURCE_DIR}/tests/golden/run-golden.sh check ${stage} ${case_dir}
               ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/golden-out/${stage}/${case})
     set_tests_properties(golden.${stage}.${case} PROPERTIES LABELS "${labels}" TIMEOUT 600
-      ENVIRONMENT "${PULMO_TEST_ENV}")
+      ENVIRONMENT "${PULMO_TEST_ENV}" SKIP_RETURN_CODE 77)
   endforeach()
 endfunction()

@@ -49,10 +49,10 @@ struct ValveSurface {
 // non-triangles, a zero opening field where one is needed, NaN coordinates).
 ValveSurface read_valve_surface(const std::string& path, bool need_opening_field);
 
-// What a reader needs of a valve polydata: the whole valve.vtp schema (pulmo-fsi's input),
-// or the shape only (a step's valve-NNNNNN.vtp that pulmo-post measures distances to):
-// points, triangles and their orientation (Normals), with LeafletId, Attachment and
-// FreeEdge taken where present.
+// What a reader needs of a valve polydata: the whole valve.vtp schema (pulmo-fsi's input,
+// its triangles re-wound to agree with Normals), or the shape only (a step's
+// valve-NNNNNN.vtp that pulmo-post measures distances to): points and triangles with the
+// winding pulmo-fsi wrote them in, LeafletId, Attachment and FreeEdge where present.
 enum class ValveArrays { schema, shape };
 
 // The same checks on a surface already in memory (`source` names it in messages): arrays

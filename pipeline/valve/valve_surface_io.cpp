@@ -212,12 +212,17 @@ ValveSurface valve_surface_from_polydata(vtkPolyData* data, const std::string& s
   if (vtkDataArray* a = optional_array(schema::free_edge)) s.free_edge = scalars_of<char>(a, source, schema::free_edge);
   for (auto* flags : {&s.attachment, &s.free_edge})
     for (char& v : *flags) v = v != 0 ? 1 : 0;
-  s.closed_normals = vectors_of(require_array(data, source, schema::normals, 3), source, schema::normals);
-  for (vtkIdType i = 0; i < n; ++i) {
-    const double len = s.closed_normals[i].norm();
-    if (!(len > 0))
-      throw InputError(fmt::format("valve '{}': point Normals are zero at point {}", source, i));
-    s.closed_normals[i] /= len;
+  // A step's valve-NNNNNN.vtp keeps the triangles' winding of the solver's own surface
+  // (re-wound once, when valve.vtp was read); an open valve whose shape folds has Normals that
+  // disagree with it, so the shape alone is taken as written.
+  if (arrays == ValveArrays::schema) {
+    s.closed_normals = vectors_of(require_array(data, source, schema::normals, 3), source, schema::normals);
+    for (vtkIdType i = 0; i < n; ++i) {
+      const double len = s.closed_normals[i].norm();
+      if (!(len > 0))
+        throw InputError(fmt::format("valve '{}': point Normals are zero at point {}", source, i));
+      s.closed_normals[i] /= len;
+    }
   }
   if (vtkDataArray* g = data->GetPointData()->GetArray(schema::open_displacement)) {
     if (g->GetNumberOfComponents() != 3)
@@ -234,7 +239,7 @@ ValveSurface valve_surface_from_polydata(vtkPolyData* data, const std::string& s
     throw InputError(fmt::format("valve '{}' spans {:.4g} m, implausible for a valve in metres (a "
                                  "file in mm or cm must be converted first)",
                                  source, span));
-  orient_by_normals(s);
+  if (arrays == ValveArrays::schema) orient_by_normals(s);
   return s;
 }
 

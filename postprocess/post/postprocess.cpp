@@ -306,8 +306,16 @@ std::vector<PlotEntry> write_plots(const fs::path& tmp, const StepTables& t, con
                                    const Table* monitor) {
   std::vector<PlotEntry> plots;
   constexpr double mmHg = 1.0 / 133.322;
+  // A series of a probe that was skipped (all NaN) is left out, and a plot with none left.
   auto plot = [&](const std::string& csv, const Table& table, std::vector<PlotSeries> series, const std::string& title,
                   const std::string& ylabel, const std::string& name) {
+    series.erase(std::remove_if(series.begin(), series.end(),
+                                [&](const PlotSeries& s) {
+                                  const auto& c = table.column(s.column);
+                                  return std::none_of(c.begin(), c.end(), [](double v) { return std::isfinite(v); });
+                                }),
+                 series.end());
+    if (series.empty()) return;
     PlotSpec spec;
     spec.folder = tmp.string();
     spec.csv = csv;
@@ -442,7 +450,7 @@ std::unique_ptr<ValveBandProbe> make_band_probe(const Parameters& p, const RunFo
 }
 
 // The probes of thesis 4.3-4.4, placed once: control volumes, the slice, the bifurcation
-// sphere and the valve band.
+// sphere and the valve band. Each is null where the geometry has no place for it.
 struct Probes {
   Landmarks landmarks;
   vtkSmartPointer<vtkUnstructuredGrid> grid;
@@ -450,24 +458,87 @@ struct Probes {
   std::unique_ptr<SphereMean> upstream, downstream, bifurcation;
   std::unique_ptr<SliceMax> slice;
   std::unique_ptr<ValveBandProbe> band;
+  // The spheres as placed (LandmarkId 0 upstream, 1 downstream, 2 bifurcation).
+  std::vector<std::pair<int, Sphere>> spheres() const {
+    std::vector<std::pair<int, Sphere>> out;
+    int id = 0;
+    for (const SphereMean* m : {upstream.get(), downstream.get(), bifurcation.get()}) {
+      if (m) out.push_back({id, m->sphere()});
+      ++id;
+    }
+    return out;
+  }
 };
+
+// A sphere placed automatically may not fit the geometry (a valve one inlet radius from the
+// inlet puts the upstream control volume past the inlet): it is shrunk, then moved towards
+// `towards`, until its centre is inside and no more than the allowed share of it is
+// outside; a control volume never reaches the valve's own plane (it would average the
+// jump it measures). One given by a parameter must fit as given. Null, with a warning,
+// when nothing fits.
+std::unique_ptr<SphereMean> fit_sphere(vtkUnstructuredGrid* grid, vtkStaticCellLocator* locator, const Sphere& wanted,
+                                       const Vec3& towards, bool given, double max_out, const std::string& what) {
+  if (given) return std::make_unique<SphereMean>(grid, locator, wanted, max_out, what);
+  std::string first_reason;
+  const double distance = (wanted.centre - towards).norm();
+  for (double move : {1.0, 0.85, 0.7, 0.55, 0.4})
+    for (double shrink : {1.0, 0.75, 0.5, 0.35}) {
+      if (distance > 0 && move * distance < shrink * wanted.radius) continue;
+      const Sphere s{towards + move * (wanted.centre - towards), shrink * wanted.radius};
+      try {
+        auto mean = std::make_unique<SphereMean>(grid, locator, s, max_out, what);
+        if (move < 1 || shrink < 1)
+          log::warning("{}: moved to {} m ({:.0f} % of the way from {}) and shrunk to radius {:.4g} m to fit the "
+                       "geometry ({})",
+                       what, format_point(s.centre), 100 * move, format_point(towards), s.radius, first_reason);
+        return mean;
+      } catch (const InputError& e) {
+        if (first_reason.empty()) first_reason = e.what();
+      }
+    }
+  log::warning("{} skipped: it fits the geometry nowhere between {} and {} ({})", what, format_point(wanted.centre),
+               format_point(towards), first_reason);
+  return nullptr;
+}
+
+std::unique_ptr<SliceMax> fit_slice(const RunFolder& run, const Landmarks& L) {
+  if (L.valve.radius <= 0) return nullptr;
+  try {
+    return std::make_unique<SliceMax>(run.points(), run.hexes(), L.slice_origin, L.valve.normal, L.slice_radius,
+                                      "velocity slice");
+  } catch (const InputError& e) {
+    log::warning("velocity slice skipped: {}", e.what());
+    return nullptr;
+  }
+}
 
 Probes place_probes(const Parameters& p, const RunInput& in, const std::vector<size_t>& steps, const MeshTools& tools) {
   Probes pr;
   pr.landmarks = place_landmarks(p, in.run, steps, in.faces, tools.integrator);
   const Landmarks& L = pr.landmarks;
+  log_landmarks(L);
   pr.grid = in.run.grid();
   pr.locator = vtkSmartPointer<vtkStaticCellLocator>::New();
   pr.locator->SetDataSet(pr.grid);
   pr.locator->BuildLocator();
   const double max_out = p.get_real("control_volumes/max_outside_fraction");
-  pr.upstream = std::make_unique<SphereMean>(pr.grid, pr.locator, L.upstream, max_out, "upstream control volume");
-  pr.downstream = std::make_unique<SphereMean>(pr.grid, pr.locator, L.downstream, max_out, "downstream control volume");
-  pr.bifurcation = std::make_unique<SphereMean>(pr.grid, pr.locator, L.bifurcation, max_out, "bifurcation sphere");
-  pr.slice = std::make_unique<SliceMax>(in.run.points(), in.run.hexes(), L.slice_origin, L.valve.normal, L.slice_radius,
-                                        "velocity slice");
-  pr.band = make_band_probe(p, in.run, steps, L, pr.grid, pr.locator);
-  log_landmarks(L);
+  if (L.has_valve) {
+    pr.upstream = fit_sphere(pr.grid, pr.locator, L.upstream, L.valve.centre,
+                             !p.get_real_list("control_volumes/upstream_centre").empty(), max_out,
+                             "upstream control volume");
+    pr.downstream = fit_sphere(pr.grid, pr.locator, L.downstream, L.valve.centre,
+                               !p.get_real_list("control_volumes/downstream_centre").empty(), max_out,
+                               "downstream control volume");
+    pr.band = make_band_probe(p, in.run, steps, L, pr.grid, pr.locator);
+  }
+  if (L.has_bifurcation)
+    pr.bifurcation = fit_sphere(pr.grid, pr.locator, L.bifurcation, L.bifurcation.centre,
+                                L.bifurcation_source == "parameters", max_out, "bifurcation sphere");
+  pr.slice = fit_slice(in.run, L);
+  for (const auto& [id, sphere] : pr.spheres())
+    log::info("{} at {} m, radius {:.4g} m", id == 0 ? "upstream control volume" : id == 1 ? "downstream control volume"
+                                                                                           : "bifurcation sphere",
+              format_point(sphere.centre), sphere.radius);
   return pr;
 }
 
@@ -635,9 +706,12 @@ void add_boundary_rows(const StepContext& c, const StepFields& f, const std::vec
     if (t >= 3) p_out += pm.at(t) * I.area(t), a_out += I.area(t);
   const double p_in = pm.count(2) ? pm.at(2) : std::nan("");
   p_out = a_out > 0 ? p_out / a_out : std::nan("");
-  const double up = c.probes.upstream->mean(f.pressure), down = c.probes.downstream->mean(f.pressure);
+  const double nan = std::nan("");
+  const double up = c.probes.upstream ? c.probes.upstream->mean(f.pressure) : nan;
+  const double down = c.probes.downstream ? c.probes.downstream->mean(f.pressure) : nan;
   rec.cvs.add_row({step.t, up, down, up - down, p_in, p_out, p_in - p_out});
-  rec.bench.add_row({step.t, c.probes.slice->max_speed(f.velocity), c.probes.bifurcation->mean(f.pressure)});
+  rec.bench.add_row({step.t, c.probes.slice ? c.probes.slice->max_speed(f.velocity) : nan,
+                     c.probes.bifurcation ? c.probes.bifurcation->mean(f.pressure) : nan});
 }
 
 // The share of the valve's pressure drop within its band (valve_band.csv); NaN for a step
@@ -721,7 +795,7 @@ WallIndexResult write_wall_indices(const Parameters& p, const StepContext& c, co
 void write_step_tables(const StepContext& c, const StepRecords& rec) {
   write_pvd((c.tmp / "wss.pvd").string(), rec.wall_files);
   write_pvd((c.tmp / "q-isosurface.pvd").string(), rec.iso_files);
-  write_vtk_xml(landmark_spheres(c.probes.landmarks), (c.tmp / "landmarks.vtp").string());
+  write_vtk_xml(landmark_spheres(c.probes.spheres()), (c.tmp / "landmarks.vtp").string());
   write_csv(rec.boundaries, (c.tmp / "boundaries.csv").string());
   write_csv(rec.cvs, (c.tmp / "control_volumes.csv").string());
   write_csv(rec.bench, (c.tmp / "benchmarks.csv").string());
@@ -755,10 +829,45 @@ SolverRecords copy_solver_records(const RunFolder& run, const fs::path& tmp) {
 
 json vector_json(const Vec3& v) { return json::array({v[0], v[1], v[2]}); }
 
+// The largest finite value of a column; null when it has none (a probe that was skipped).
+json peak_of(const std::vector<double>& column) {
+  json peak = nullptr;
+  for (double v : column)
+    if (std::isfinite(v) && (peak.is_null() || v > peak.get<double>())) peak = v;
+  return peak;
+}
+
+// post.json's sections for the places the quantities were taken (null where skipped).
+void probe_sections(const Probes& pr, json& result) {
+  const Landmarks& L = pr.landmarks;
+  const json frame = {{"centre", vector_json(L.valve.centre)}, {"normal", vector_json(L.valve.normal)},
+                      {"radius", L.valve.radius}, {"source", L.valve_source}};
+  result["valve"] = L.has_valve ? frame : json(nullptr);
+  result["frame"] = frame;
+  const auto sphere_json = [](const SphereMean* m) {
+    return m ? json{{"centre", vector_json(m->sphere().centre)}, {"radius", m->sphere().radius},
+                    {"outside_fraction", m->outside_fraction()}}
+             : json(nullptr);
+  };
+  if (pr.upstream && pr.downstream)
+    result["control_volumes"] = {{"upstream", vector_json(pr.upstream->sphere().centre)},
+                                 {"downstream", vector_json(pr.downstream->sphere().centre)},
+                                 {"radius", pr.upstream->sphere().radius},
+                                 {"downstream_radius", pr.downstream->sphere().radius},
+                                 {"outside_fraction",
+                                  {pr.upstream->outside_fraction(), pr.downstream->outside_fraction()}}};
+  else
+    result["control_volumes"] = nullptr;
+  result["slice"] = pr.slice ? json{{"origin", vector_json(L.slice_origin)}, {"normal", vector_json(L.valve.normal)},
+                                    {"radius", L.slice_radius}, {"cut_points", pr.slice->cut_points()}}
+                             : json(nullptr);
+  result["bifurcation"] = sphere_json(pr.bifurcation.get());
+  if (pr.bifurcation) result["bifurcation"]["source"] = L.bifurcation_source;
+}
+
 // POST/post.json: where each quantity was taken and the run-level results.
 json run_result(const Parameters& p, const RunInput& in, const Probes& pr, const StepRecords& rec,
                 const WallIndexResult& w, size_t steps, double mu) {
-  const Landmarks& L = pr.landmarks;
   json result;
   result["unit"] = "SI";
   result["run"] = in.run.folder();
@@ -767,16 +876,7 @@ json run_result(const Parameters& p, const RunInput& in, const Probes& pr, const
   result["interval"] = {rec.indices.first_time(), rec.indices.last_time()};
   result["whole_cycle"] = w.whole_cycle;
   result["viscosity_Pa_s"] = mu;
-  result["valve"] = {{"centre", vector_json(L.valve.centre)}, {"normal", vector_json(L.valve.normal)},
-                     {"radius", L.valve.radius}, {"source", L.valve_source}};
-  result["control_volumes"] = {{"upstream", vector_json(L.upstream.centre)},
-                               {"downstream", vector_json(L.downstream.centre)},
-                               {"radius", L.upstream.radius},
-                               {"outside_fraction", {pr.upstream->outside_fraction(), pr.downstream->outside_fraction()}}};
-  result["slice"] = {{"origin", vector_json(L.slice_origin)}, {"normal", vector_json(L.valve.normal)},
-                     {"radius", L.slice_radius}, {"cut_points", pr.slice->cut_points()}};
-  result["bifurcation"] = {{"centre", vector_json(L.bifurcation.centre)}, {"radius", L.bifurcation.radius},
-                           {"source", L.bifurcation_source}, {"outside_fraction", pr.bifurcation->outside_fraction()}};
+  probe_sections(pr, result);
   if (pr.band)
     result["valve_band"] = {{"half_thickness", pr.band->band() - pr.band->cell_size()},
                             {"cell_size", pr.band->cell_size()},
@@ -787,10 +887,8 @@ json run_result(const Parameters& p, const RunInput& in, const Probes& pr, const
                             {"azimuths", p.get_int("valve_band/azimuths")}};
   result["q_level"] = p.get_real("q_criterion/level");
   result["wss_gradient"] = p.get_text("wss/gradient");
-  const auto& mv = rec.bench.column("max_velocity_slice");
-  const auto& pj = rec.cvs.column("p_jump");
-  result["max_velocity_slice_peak"] = *std::max_element(mv.begin(), mv.end());
-  result["p_jump_peak"] = *std::max_element(pj.begin(), pj.end());
+  result["max_velocity_slice_peak"] = peak_of(rec.bench.column("max_velocity_slice"));
+  result["p_jump_peak"] = peak_of(rec.cvs.column("p_jump"));
   double tawss_mean = 0;
   for (double v : w.tawss) tawss_mean += v / w.tawss.size();
   result["tawss_mean"] = tawss_mean;

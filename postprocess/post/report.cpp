@@ -34,7 +34,9 @@ std::string direction(const nlohmann::json& j) {
   if (!j.is_array() || j.size() != 3) return j.dump();
   return fmt::format("({:.4f}, {:.4f}, {:.4f})", j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
 }
-std::string value(const nlohmann::json& j, const char* key) { return j.contains(key) ? j[key].dump() : "(absent)"; }
+std::string value(const nlohmann::json& j, const char* key) {
+  return !j.contains(key) ? "(absent)" : j[key].is_null() ? "- (not measured)" : j[key].dump();
+}
 std::string text_of(const nlohmann::json& j, const char* key) {
   return j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : value(j, key);
 }
@@ -159,17 +161,35 @@ std::string provenance_section(const ReportInput& in) {
 
 std::string placement_section(const nlohmann::json& r) {
   std::string h = "<h2>Where the quantities are taken</h2>\n<table>\n";
-  h += row("valve centre / axis / radius", point(r["valve"]["centre"]) + " / " + direction(r["valve"]["normal"]) +
-                                               fmt::format(" / {:.4g} m", r["valve"]["radius"].get<double>()));
-  h += row("valve frame from", text_of(r["valve"], "source"));
-  h += row("upstream control volume", point(r["control_volumes"]["upstream"]));
-  h += row("downstream control volume", point(r["control_volumes"]["downstream"]));
-  h += row("control volume radius [m]", value(r["control_volumes"], "radius"));
-  h += row("velocity slice origin (normal = valve axis)", point(r["slice"]["origin"]));
-  h += row("velocity slice disc radius [m]", value(r["slice"], "radius"));
-  h += row("bifurcation sphere", point(r["bifurcation"]["centre"]) +
-                                     fmt::format(", radius {:.4g} m", r["bifurcation"]["radius"].get<double>()));
-  h += row("bifurcation located by", text_of(r["bifurcation"], "source"));
+  const auto& frame = r["frame"];
+  const std::string frame_text = point(frame["centre"]) + " / " + direction(frame["normal"]) +
+                                 fmt::format(" / {:.4g} m", frame["radius"].get<double>());
+  if (!r["valve"].is_null()) {
+    h += row("valve centre / axis / radius", frame_text);
+    h += row("valve frame from", text_of(frame, "source"));
+  } else {
+    h += row("valve", "none in the run: no control volumes, pressure jump or valve band");
+    h += row("frame of the slice and images (centre / axis / radius)", frame_text + " (" + text_of(frame, "source") + ")");
+  }
+  const auto& cv = r["control_volumes"];
+  if (!cv.is_null()) {
+    h += row("upstream control volume", point(cv["upstream"]) + fmt::format(", radius {:.4g} m", cv["radius"].get<double>()));
+    h += row("downstream control volume",
+             point(cv["downstream"]) + fmt::format(", radius {:.4g} m", cv["downstream_radius"].get<double>()));
+  } else if (!r["valve"].is_null()) {
+    h += row("control volumes", "skipped: they fit the geometry nowhere (see the log)");
+  }
+  if (!r["slice"].is_null()) {
+    h += row("velocity slice origin (normal = the axis)", point(r["slice"]["origin"]));
+    h += row("velocity slice disc radius [m]", value(r["slice"], "radius"));
+  }
+  if (!r["bifurcation"].is_null()) {
+    h += row("bifurcation sphere", point(r["bifurcation"]["centre"]) +
+                                       fmt::format(", radius {:.4g} m", r["bifurcation"]["radius"].get<double>()));
+    h += row("bifurcation located by", text_of(r["bifurcation"], "source"));
+  } else {
+    h += row("bifurcation sphere", "none (fewer than two outlets, or it fits nowhere)");
+  }
   h += row("viscosity [Pa s]", value(r, "viscosity_Pa_s"));
   h += row("WSS gradient recovery", text_of(r, "wss_gradient"));
   h += row("Q isosurface level [1/s^2]", value(r, "q_level"));

@@ -101,9 +101,10 @@ std::function<double(const Vec3&)> position_sizing(const SizingSpec& spec, const
       return [field](const Vec3& x) { return (*field)(x); };
     }
     case SizingKind::array:
+    case SizingKind::radius:
       break;
   }
-  throw InternalError("position_sizing called for the array kind");
+  throw InternalError("position_sizing called for a per-point kind (array, radius)");
 }
 
 }  // namespace pulmo::surface

@@ -13,7 +13,8 @@ enum class SizingKind {
   constant,        // h everywhere
   array,           // a point array on the input (vmtk's `edgelength`), in the input's unit
   valve_distance,  // a function of the distance d from the valve plane (below)
-  expression       // a muparser expression of x, y, z [m] giving h [m]
+  expression,      // a muparser expression of x, y, z [m] giving h [m]
+  radius           // the local vessel radius / cells_per_radius, with the valve band (radius.hpp)
 };
 
 // valve_distance: with d = |n . (x - p)| the distance from the plane through p with
@@ -27,8 +28,22 @@ struct ValveSizing {
   double h_valve = 3.4e-3, h_far = 8e-3, fine_half_width = 0.020, ramp = 0.012;
 };
 
+// radius: the local radius from CGAL's Shape Diameter Function (radius.hpp).
+struct RadiusOptions {
+  int rays = 15;                  // SDF rays per triangle
+  double cone_angle_deg = 60;     // SDF cone opening angle
+  int smoothing_iterations = 20;  // Jacobi steps of the point radius
+};
+struct RadiusSizing {
+  double cells_per_radius = 2;
+  double min_length = 2e-4, max_length = 8e-3;  // [m]
+  double gradation = 0.25;  // the target length grows by at most this per unit distance along the surface
+  RadiusOptions radius;
+};
+
 struct SizingSpec {
   SizingKind kind = SizingKind::constant;
+  RadiusSizing radius;       // kind radius; its valve band is `valve` (h_far unused)
   double h = 0;              // constant [m]
   ValveSizing valve;
   std::string expression;    // muparser, variables x, y, z in metres

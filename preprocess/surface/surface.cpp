@@ -18,6 +18,7 @@
 #include "pipeline/tags.hpp"
 #include "pipeline/units.hpp"
 #include "preprocess/surface/quality.hpp"
+#include "preprocess/surface/radius.hpp"
 #include "preprocess/surface/remesh.hpp"
 #include "preprocess/surface/repair.hpp"
 
@@ -59,9 +60,11 @@ void declare_surface_parameters(Parameters& p) {
       .text("caps/outlet_names", "", "comma-separated names of outlets 3, 4, ... (e.g. rpa,lpa -> outlet_rpa, outlet_lpa)")
       .boolean("remesh/enabled", true, "remesh isotropically (off: cap only, keeping the input triangles)")
       .selection("remesh/preset", "none", {"none", "thesis", "demo"},
-                 "sizing preset (valve distance, see README): thesis or demo resolution; none: remesh/sizing")
-      .selection("remesh/sizing", "constant", {"constant", "array", "valve_distance", "expression"},
-                 "target edge length: constant, a point array on the input, valve distance, or an expression")
+                 "sizing preset (radius sizing with the valve band, see README): thesis or demo resolution; none: "
+                 "remesh/sizing")
+      .selection("remesh/sizing", "constant", {"constant", "array", "valve_distance", "expression", "radius"},
+                 "target edge length: constant, a point array on the input, valve distance, an expression, or the "
+                 "local vessel radius / remesh/cells_per_radius (with the valve band)")
       .real("remesh/edge_length", 0.0, "m", "constant target edge length (0: the input's mean edge length)", 0)
       .text("remesh/array", "edgelength", "point array holding the target edge length, in the input's length unit")
       .text("remesh/expression", "", "muparser expression of x, y, z [m] giving the target edge length [m]")
@@ -71,40 +74,57 @@ void declare_surface_parameters(Parameters& p) {
             1e-6)
       .real("remesh/far_edge_length", 8e-3, "m", "target edge length far from the valve", 1e-6)
       .real("remesh/valve_half_width", 0.020, "m", "half width of the fine band around the valve plane", 0)
+      .real("remesh/cells_per_radius", 2.0, "",
+            "radius sizing: target edge = local vessel radius / this (presets: thesis 1.7, demo 1.3)", 0.5, 20)
+      .real("remesh/min_edge_length", 2e-4, "m",
+            "radius sizing: shortest target edge; an outlet that would need less is refused before remeshing", 1e-6)
+      .real("remesh/max_edge_length", 8e-3, "m", "radius sizing: longest target edge (presets: 8 mm, thesis 3.1)", 1e-6)
+      .real("remesh/gradation", 0.5, "",
+            "radius sizing: the target edge grows by at most this per unit distance along the surface (presets: thesis "
+            "0.45, demo 1)",
+            0.01, 10)
+      .integer("remesh/radius_rays", 15, "radius sizing: Shape Diameter Function rays per triangle", 3, 100)
       .real("remesh/ramp_length", 0.012, "m", "distance over which the length grows linearly to the far length", 0)
       .integer("remesh/target_hexahedra", 0,
-               "presets only: valve and far lengths scaled down together until the thesis preset predicts this "
-               "many hexahedra after pulmo-tetmesh and pulmo-tet2hex (55000: thesis Table 3.1's count on an artery "
-               "smaller than the thesis's); never scaled up; 0: the preset's lengths as they are",
+               "presets only: every length (valve band, max edge, radius / cells per radius) scaled down by one "
+               "factor until the preset predicts this many hexahedra after pulmo-tetmesh and pulmo-tet2hex (55000: "
+               "thesis Table 3.1's count on an artery smaller than the thesis's); never scaled up; 0: the preset's "
+               "lengths as they are",
                0)
       .integer("remesh/iterations", 10, "split/collapse/flip/relax/project iterations", 1, 100)
       .integer("remesh/min_rim_edges", 12, "each cap rim keeps at least this many edges", 3, 10000);
 }
 
-ValveSizing preset_sizing(const std::string& preset) {
-  // The fine band covers the leaflets (annulus to ring plane, about 18 mm in the
-  // synthetic patients) on both sides of the valve plane; the far length is reached at
-  // the bifurcation, about 32 mm downstream of the ring plane. README 'Presets' gives the
-  // meshes these make and why they differ from thesis Table 3.1's counts.
-  ValveSizing s;
-  s.fine_half_width = 0.020;
+SizingSpec preset_sizing(const std::string& preset) {
+  // Radius sizing with the valve band. The band covers the leaflets (annulus to ring
+  // plane, about 18 mm in the synthetic patients) on both sides of the valve plane; away
+  // from it the edge follows the vessel, so that every branch, whatever its size, gets
+  // cells_per_radius cells across its radius. README 'Presets' gives the meshes these make.
+  SizingSpec s;
+  s.kind = SizingKind::radius;
+  ValveSizing& v = s.valve;
+  v.fine_half_width = 0.020;
   // 2.7 mm, not the thesis's 3.6 mm: with Pulmo's TetGen settings it gives Table 3.1's
   // smallest cell diameter (1.28 / 1.33 mm against 1.22 mm) and hexahedra of about
   // 1.1 mm (cube root of the volume) at the valve, where eps >= 1.5 h must hold.
-  s.h_valve = 2.7e-3;
+  v.h_valve = 2.7e-3;
+  RadiusSizing& r = s.radius;
+  r.max_length = 8e-3;  // thesis 3.1: 8 mm at the bifurcation
+  r.min_length = 2e-4;
+  // Gradation: the thesis ramps from the band to 8 mm over 12 mm (0.45 per unit length);
+  // the demo in 3 mm, so that fewer cells lie outside the band.
   if (preset == "thesis") {
-    s.h_far = 8e-3;  // thesis 3.1: 8 mm at the bifurcation
-    s.ramp = 0.012;
+    v.ramp = 0.012;
+    r.cells_per_radius = kThesisCellsPerRadius;
+    r.gradation = 0.45;
   } else if (preset == "demo") {
-    // Fewer cells outside the band through a short ramp and coarser rims
-    // (kDemoMinRimEdges), not a longer far length: with 15 mm the branches were one or
-    // two cells across and their numerical resistance failed Scenario Trial's slice
-    // velocity and bifurcation pressure checks (README 'Presets'); 8 mm passes them.
-    s.h_far = 8e-3;
-    s.ramp = 0.003;
+    v.ramp = 0.003;
+    r.cells_per_radius = kDemoCellsPerRadius;
+    r.gradation = 1.0;
   } else {
     throw InternalError("unknown sizing preset " + preset);
   }
+  v.h_far = r.max_length;
   return s;
 }
 
@@ -193,6 +213,7 @@ SurfaceConfig read_surface_config(const Parameters& p) {
   s.kind = kind == "array" ? SizingKind::array
            : kind == "valve_distance" ? SizingKind::valve_distance
            : kind == "expression" ? SizingKind::expression
+           : kind == "radius" ? SizingKind::radius
                                   : SizingKind::constant;
   s.h = p.get_real("remesh/edge_length");
   c.sizing_auto = s.kind == SizingKind::constant && s.h == 0;
@@ -200,26 +221,37 @@ SurfaceConfig read_surface_config(const Parameters& p) {
   s.expression = p.get_text("remesh/expression");
   require_input(s.kind != SizingKind::expression || !s.expression.empty(),
                 "remesh/sizing = expression needs remesh/expression");
-  ValveSizing& v = s.valve;
   if (c.preset != "none") {
-    require_input(!p.was_set("remesh/sizing") || kind == "valve_distance",
-                  fmt::format("remesh/preset = {} is a valve-distance sizing; it cannot be combined with remesh/sizing = {}",
+    require_input(!p.was_set("remesh/sizing") || kind == "radius",
+                  fmt::format("remesh/preset = {} is a radius sizing; it cannot be combined with remesh/sizing = {}",
                               c.preset, kind));
-    s.kind = SizingKind::valve_distance;
+    const SizingSpec preset = preset_sizing(c.preset);
+    s.kind = preset.kind;
+    s.valve = preset.valve;
+    s.radius = preset.radius;
     c.sizing_auto = false;
-    v = preset_sizing(c.preset);
   }
   // Explicit values override the preset's.
   auto take = [&](const char* key, double& field) {
     if (c.preset == "none" || p.was_set(key)) field = p.get_real(key);
   };
+  ValveSizing& v = s.valve;
+  RadiusSizing& r = s.radius;
   c.target_hexahedra = c.preset == "none" ? 0 : static_cast<int>(p.get_int("remesh/target_hexahedra"));
   c.valve_length_given = p.was_set("remesh/valve_edge_length");
-  c.far_length_given = p.was_set("remesh/far_edge_length");
+  c.far_length_given = p.was_set("remesh/far_edge_length") || p.was_set("remesh/max_edge_length");
   take("remesh/valve_edge_length", v.h_valve);
   take("remesh/far_edge_length", v.h_far);
   take("remesh/valve_half_width", v.fine_half_width);
   take("remesh/ramp_length", v.ramp);
+  take("remesh/cells_per_radius", r.cells_per_radius);
+  take("remesh/min_edge_length", r.min_length);
+  take("remesh/max_edge_length", r.max_length);
+  take("remesh/gradation", r.gradation);
+  r.radius.rays = static_cast<int>(p.get_int("remesh/radius_rays"));
+  require_input(r.min_length < r.max_length,
+                fmt::format("remesh/min_edge_length ({} m) must be below remesh/max_edge_length ({} m)", r.min_length,
+                            r.max_length));
   const auto vp = p.get_real_list("remesh/valve_point");
   const auto vn = p.get_real_list("remesh/valve_normal");
   require_input(vp.size() == vn.size() && (vp.empty() || vp.size() == 3),
@@ -368,28 +400,57 @@ void extend_ends(TriMesh& m, const SurfaceConfig& c, int& inlet_vertex, nlohmann
   }
 }
 
-// Presets: the valve and far lengths shrink by one factor (never grow) until the thesis
-// preset predicts the target count, so that both synthetic patients, and a user's
-// smaller artery, get a thesis-size mesh; the demo preset shares the factor, so its
-// cells near the valve are the thesis's.
-void fit_preset_to_target(const SurfaceConfig& c, const TriMesh& capped, ValveSizing& v, nlohmann::json& report) {
-  if (c.target_hexahedra > 0) {
-    ValveSizing thesis = preset_sizing("thesis");
-    thesis.point = v.point;
-    thesis.normal = v.normal;
-    const double at_thesis_lengths = predicted_hexahedra(capped, thesis);
-    const double scale = std::min(1.0, std::cbrt(at_thesis_lengths / c.target_hexahedra));
-    if (!c.valve_length_given) v.h_valve *= scale;
-    if (!c.far_length_given) v.h_far *= scale;
-    report["preset_scale"] = scale;
-    report["predicted_hexahedra_at_thesis_lengths"] = at_thesis_lengths;
-    log::info("pulmo-surface: preset {} lengths x {:.3f} (remesh/target_hexahedra = {}; the thesis lengths would "
-              "give about {:.0f})", c.preset, scale, c.target_hexahedra, at_thesis_lengths);
-  }
+// Valve-distance sizing: the hexahedra it predicts.
+void report_valve_distance_prediction(const TriMesh& capped, const ValveSizing& v, nlohmann::json& report) {
   const double predicted = predicted_hexahedra(capped, v);
   report["predicted_hexahedra"] = predicted;
   log::info("pulmo-surface: valve {:.3g} mm, far {:.3g} mm: about {:.0f} hexahedra expected after pulmo-tetmesh and "
             "pulmo-tet2hex", 1e3 * v.h_valve, 1e3 * v.h_far, predicted);
+}
+
+// Presets with remesh/target_hexahedra: every length shrinks by one factor (never grows)
+// until the predicted count reaches the target, so that a small artery still gets a
+// thesis-size mesh. Returns the factor.
+double fit_radius_sizing_to_target(const SurfaceConfig& c, double predicted, SizingSpec& spec, nlohmann::json& report) {
+  if (c.target_hexahedra <= 0) return 1.0;
+  const double scale = std::min(1.0, std::cbrt(predicted / c.target_hexahedra));
+  if (!c.valve_length_given) spec.valve.h_valve *= scale;
+  if (!c.far_length_given) spec.radius.max_length *= scale;
+  spec.radius.cells_per_radius /= scale;
+  report["preset_scale"] = scale;
+  report["predicted_hexahedra_at_preset_lengths"] = predicted;
+  log::info("pulmo-surface: preset {} lengths x {:.3f} (remesh/target_hexahedra = {}; its own lengths would give about "
+            "{:.0f})", c.preset, scale, c.target_hexahedra, predicted);
+  return scale;
+}
+
+// Radius sizing: the target length at each point of the capped surface (the remesher
+// interpolates them, as for the array kind), after the outlets were found resolvable.
+std::vector<double> radius_sizing_lengths(const SurfaceConfig& c, const TriMesh& m, const std::vector<CapInfo>& caps,
+                                          SizingSpec& spec, const MessageUnit& mu, nlohmann::json& report) {
+  const auto radius = local_radius(m, caps, spec.radius.radius);
+  const auto [rmin, rmax] = std::minmax_element(radius.begin(), radius.end());
+  check_outlets_resolvable(caps, spec.radius, mu.file, mu.metres_per_unit, mu.unit);
+  auto lengths = radius_target_lengths(m, radius, spec.radius, &spec.valve);
+  double predicted = predicted_hexahedra_of_lengths(m, radius, lengths);
+  if (fit_radius_sizing_to_target(c, predicted, spec, report) < 1.0) {
+    lengths = radius_target_lengths(m, radius, spec.radius, &spec.valve);
+    predicted = predicted_hexahedra_of_lengths(m, radius, lengths);
+  }
+  const auto [hmin, hmax] = std::minmax_element(lengths.begin(), lengths.end());
+  report["radius"] = {{"cells_per_radius", spec.radius.cells_per_radius}, {"min_edge_length_m", spec.radius.min_length},
+                      {"max_edge_length_m", spec.radius.max_length},      {"gradation", spec.radius.gradation},
+                      {"rays", spec.radius.radius.rays},                  {"local_radius_min_m", *rmin},
+                      {"local_radius_max_m", *rmax},                      {"target_min_m", *hmin},
+                      {"target_max_m", *hmax}};
+  report["predicted_hexahedra"] = predicted;
+  log::info("pulmo-surface: local radius {:.3g} to {:.3g} {} (Shape Diameter Function); target edge {:.3g} to {:.3g} {} "
+            "({:.3g} cells per radius, valve band {:.3g} {}): about {:.0f} hexahedra expected after pulmo-tetmesh and "
+            "pulmo-tet2hex",
+            *rmin / mu.metres_per_unit, *rmax / mu.metres_per_unit, mu.unit, *hmin / mu.metres_per_unit,
+            *hmax / mu.metres_per_unit, mu.unit, spec.radius.cells_per_radius, spec.valve.h_valve / mu.metres_per_unit,
+            mu.unit, predicted);
+  return lengths;
 }
 
 // Remeshing, retried with a finer target (x 0.85) when the result intersects itself: a
@@ -464,6 +525,7 @@ std::vector<Loop> repair_and_check(TriMesh& m, const SurfaceConfig& c, const std
   if (c.max_open_ends > 0 && static_cast<int>(loops.size()) > c.max_open_ends)
     throw InputError(fmt::format("surface '{}' has {} open ends, more than the {} expected (input/max_open_ends): {}",
                                  file, loops.size(), c.max_open_ends, describe_ends(m, loops, mu)));
+  rep["input_triangles"] = m.tris.size();
   rep["input_open_ends"] = loops.size();
   rep["input_area_m2"] = surface_area(m);
   rep["input_volume_m3"] = enclosed_volume(m, loops);
@@ -512,12 +574,13 @@ double cap_ends(TriMesh& m, const std::vector<Loop>& loops, int inlet_vertex, co
 // The sizing's description in quality.json.
 void report_sizing(const SurfaceConfig& c, const SizingSpec& spec, nlohmann::json& s) {
   s["kind"] = spec.kind == SizingKind::constant ? "constant" : spec.kind == SizingKind::array ? "array"
-             : spec.kind == SizingKind::valve_distance ? "valve_distance" : "expression";
+             : spec.kind == SizingKind::valve_distance ? "valve_distance"
+             : spec.kind == SizingKind::radius ? "radius" : "expression";
   s["preset"] = c.preset;
   if (spec.kind == SizingKind::constant) s["edge_length_m"] = spec.h;
   if (spec.kind == SizingKind::array) s["array"] = spec.array_name;
   if (spec.kind == SizingKind::expression) s["expression"] = spec.expression;
-  if (spec.kind == SizingKind::valve_distance)
+  if (spec.kind == SizingKind::valve_distance || spec.kind == SizingKind::radius)
     s["valve"] = {{"point_m", {spec.valve.point.x(), spec.valve.point.y(), spec.valve.point.z()}},
                   {"normal", {spec.valve.normal.x(), spec.valve.normal.y(), spec.valve.normal.z()}},
                   {"valve_edge_length_m", spec.valve.h_valve}, {"far_edge_length_m", spec.valve.h_far},
@@ -535,18 +598,22 @@ TriMesh remesh_capped(const TriMesh& m, const SurfaceConfig& c, const MessageUni
     spec.h = mean_edge_length(m);
     log::info("pulmo-surface: target edge length {:.4g} m, the input's mean edge length (remesh/edge_length = 0)", spec.h);
   }
-  if (spec.kind == SizingKind::valve_distance && !c.valve_plane_given) {
+  const bool valve_band = spec.kind == SizingKind::valve_distance || spec.kind == SizingKind::radius;
+  if (valve_band && !c.valve_plane_given) {
     spec.valve.point = res.caps.front().centroid;
     spec.valve.normal = res.caps.front().normal;
     log::info("pulmo-surface: valve plane assumed at the inlet cap {} (remesh/valve_point not given)",
               format_point(spec.valve.point, mu.metres_per_unit, mu.unit));
   }
   nlohmann::json& s = rep["sizing"];
-  if (spec.kind == SizingKind::valve_distance) fit_preset_to_target(c, m, spec.valve, s);
-  if (spec.kind != SizingKind::array) o.sizing = position_sizing(spec, m.points.front());
+  TriMesh input = m;
+  if (spec.kind == SizingKind::valve_distance) report_valve_distance_prediction(m, spec.valve, s);
+  if (spec.kind == SizingKind::radius) input.sizing = radius_sizing_lengths(c, m, res.caps, spec, mu, s);
+  if (spec.kind != SizingKind::array && spec.kind != SizingKind::radius) o.sizing = position_sizing(spec, m.points.front());
+  if (s.contains("predicted_hexahedra")) rep["predicted_hexahedra"] = s["predicted_hexahedra"];
   report_sizing(c, spec, s);
   log::info("pulmo-surface: remeshing ({} iterations, sizing {})", c.iterations, s["kind"].get<std::string>());
-  return remesh_checked(m, o, mu, rep);
+  return remesh_checked(input, o, mu, rep);
 }
 
 // Checks of the result: closed, manifold, no self-intersection, tags kept.
@@ -591,6 +658,15 @@ void report_result(SurfaceResult& res, const SurfaceConfig& c, double capped_vol
   }
   rep["outlet_order"] = "tag 2 the inlet (nearest caps/inlet_point, else the largest); then caps/outlet_points in order; "
                         "then decreasing cap area, ties by smallest centroid x, y, z";
+  rep["cells_across"] = cells_across_caps(out, res.caps);
+  if (rep["cells_across"].contains("narrowest")) {
+    const auto& n = rep["cells_across"]["narrowest"];
+    log::info("pulmo-surface: narrowest outlet {} ({:.3g} mm across): {:.1f} cells across; fewest cells across any "
+              "cap: {:.1f} ({})",
+              n["name"].get<std::string>(), 1e3 * n["diameter_m"].get<double>(), n["cells_across"].get<double>(),
+              rep["cells_across"]["fewest"]["cells_across"].get<double>(),
+              rep["cells_across"]["fewest"]["name"].get<std::string>());
+  }
   rep["quality"] = quality_report(out);
   const auto& q = rep["quality"];
   log::info("pulmo-surface: {} triangles, {} points; volume {:.5g} m^3 (remeshing changed it by {:+.3f} %); "

@@ -73,8 +73,11 @@ SurfaceConfig read_surface_config(const Parameters& p);
 
 // The demo preset's cap rims: 8 edges (12 by default) let the far length act near small outlets.
 inline constexpr int kDemoMinRimEdges = 8;
-// The valve-distance sizing of a preset ("thesis", "demo"); documented in README.md.
-ValveSizing preset_sizing(const std::string& preset);
+// The presets' cells across a vessel radius (README 'Presets': the counts they give).
+inline constexpr double kThesisCellsPerRadius = 1.7;
+inline constexpr double kDemoCellsPerRadius = 1.3;
+// The radius sizing of a preset ("thesis", "demo") with its valve band; README.md.
+SizingSpec preset_sizing(const std::string& preset);
 
 struct SurfaceResult {
   TriMesh mesh;                  // tagged, closed, metres; sizing = target length

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# run-golden.sh check|update STAGE CASE_DIR BIN_DIR OUT_DIR
+# run-golden.sh check|update STAGE CASE_DIR BIN_DIR OUT_DIR   (args may use {case} {out} {bin} {shared})
 # check:  run the stage on the case, compare every listed output with expected/ under
 #         its tolerance file; exit non-zero if any differs.
 # update: run the stage, print what changed against the stored files, then store the new
@@ -8,8 +8,16 @@ set -euo pipefail
 mode=$1 stage=$2 case_dir=$3 bin=$4 out=$5
 [ -f "$case_dir/args" ] || { echo "golden: no args file in $case_dir"; exit 1; }
 [ -f "$case_dir/outputs" ] || { echo "golden: no outputs file in $case_dir"; exit 1; }
+# {shared}: the CI machine's ../shared/data beside the checkout (surfaces Pulmo may not
+# redistribute); a clone without it skips such a case (exit 77, ctest SKIP_RETURN_CODE).
+top=$(cd "$case_dir/../../../.." && pwd)
+shared=$(cd "$top/.." && pwd)/shared
+if grep -v '^#' "$case_dir/args" | grep -q '{shared}' && [ ! -d "$shared/data" ]; then
+  echo "golden: skipped: $(basename "$case_dir") reads $shared/data (test surfaces that are not redistributed with Pulmo), which this checkout does not have"
+  exit 77
+fi
 rm -rf "$out" && mkdir -p "$out"
-args=$(sed -e "s#{case}#$case_dir#g" -e "s#{out}#$out#g" -e "s#{bin}#$bin#g" "$case_dir/args" | grep -v '^#' | tr '\n' ' ')
+args=$(sed -e "s#{case}#$case_dir#g" -e "s#{out}#$out#g" -e "s#{bin}#$bin#g" -e "s#{shared}#$shared#g" "$case_dir/args" | grep -v '^#' | tr '\n' ' ')
 runner=()
 if [ -f "$case_dir/np" ]; then
   runner=(mpirun --oversubscribe -np "$(cat "$case_dir/np")")

@@ -27,11 +27,19 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 
 #include <fmt/format.h>
+#include <vtkDataArray.h>
+#include <vtkPointData.h>
+#include <vtkPolyData.h>
+
+#include "pipeline/vtk_io.hpp"
 
 #include "support/run_case.hpp"
 #include "support/stage_pipe.hpp"
@@ -179,4 +187,47 @@ TEST(FsiPoiseuilleStages, VelocityErrorFallsAtSecondOrder) {
     std::printf("observed rate %.2f (mean cell %.3g -> %.3g mm)\n", rate, 1e3 * h[i - 1], 1e3 * h[i]);
     EXPECT_GT(rate, 1.7);
   }
+}
+
+// pulmo-post on the valve-less, single-outlet pipe, with no valve and no bifurcation
+// parameter: it must run (no control volumes, no bifurcation sphere) and its wall shear
+// stress must be Poiseuille's, tau = 4 mu Q / (pi R_eff^3), over the middle half of the
+// pipe. The recovered wall gradient converges at about first order in the wall cell size:
+// -4.3 % at the moderate mesh (surface edge 2.5 mm), -1.7 % at the fine one (1.25 mm,
+// 163 thousand hexahedra, the validation level with PULMO_FSI_LONG), so the moderate mesh
+// is held to 6 % and the fine one to 2 %.
+TEST(FsiPoiseuilleStages, PostprocessingAValvelessPipeNeedsNoParameters) {
+  const bool fine = std::getenv("PULMO_FSI_LONG") != nullptr;
+  const double edge = fine ? fine_edge : moderate_edge, tolerance = fine ? 0.02 : 0.06;
+  const auto& p = pipe(edge);
+  const auto& r = pressure_driven(edge);
+  const std::string run = p.folder + "/run-p", post = p.folder + "/post-p";
+  std::string output;
+  ASSERT_EQ(run_pulmo_post(run, p.hex_file, {"physics/viscosity=" + std::to_string(mu)}, post, output), 0) << output;
+  std::ifstream in(post + "/post.json");
+  const auto result = nlohmann::json::parse(in);
+  EXPECT_TRUE(result["valve"].is_null());
+  EXPECT_TRUE(result["control_volumes"].is_null());
+  EXPECT_TRUE(result["bifurcation"].is_null());
+  EXPECT_FALSE(result["slice"].is_null());  // placed in the inlet's frame
+  std::string last;
+  for (const auto& e : std::filesystem::directory_iterator(post + "/wall"))
+    if (e.path().filename().string().rfind("wss-", 0) == 0 && e.path().string() > last) last = e.path().string();
+  auto wall = pulmo::read_surface(last);
+  vtkDataArray* wss = wall->GetPointData()->GetArray("WSS_magnitude");
+  ASSERT_NE(wss, nullptr);
+  double sum = 0;
+  long n = 0;
+  for (vtkIdType i = 0; i < wall->GetNumberOfPoints(); ++i) {
+    double x[3];
+    wall->GetPoint(i, x);
+    if (x[2] < 0.25 * length || x[2] > 0.75 * length) continue;
+    sum += wss->GetComponent(i, 0), ++n;
+  }
+  const double re = p.effective_radius(), tau = 4 * mu * r.outflow() / (M_PI * re * re * re);
+  std::printf("valve-less pulmo-post, surface edge %.3g mm: mean WSS %.6g Pa over %ld wall points vs 4 mu Q / (pi "
+              "R_eff^3) = %.6g Pa (%+.2f %%)\n",
+              1e3 * edge, sum / n, n, tau, 100 * (sum / n / tau - 1));
+  EXPECT_GT(n, 50);
+  EXPECT_NEAR(sum / n / tau, 1.0, tolerance);
 }

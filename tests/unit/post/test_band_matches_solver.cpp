@@ -30,10 +30,16 @@ struct Comparison {
 };
 
 // Solver phi at the local nodes and pulmo-post's phi from the written valve at opening c.
-Comparison compare_at_opening(double c, const std::string& dir) {
+// `fold`: one interior point's opening field swings it past its neighbours, so that the
+// open shape has triangles turned over (as a real template's can on the way open).
+Comparison compare_at_opening(double c, const std::string& dir, bool fold = false) {
   const auto mesh = fsi::testing::make_pipe({0.01, 0.04, 4, 4, 16});
   const auto local = mesh::distribute(MPI_COMM_WORLD, mesh, mesh::partition_cells(MPI_COMM_WORLD, mesh));
-  const auto valve = fsi::testing::three_sector_disc_valve(0.0095, 0.02, 12, 15);
+  auto valve = fsi::testing::three_sector_disc_valve(0.0095, 0.02, 12, 15);
+  if (fold) {  // ring 6, segment 7 of leaflet 0 (disc_valve.cpp's numbering), pushed 2 rings outwards at c = 0.5
+    const double theta = (2 * M_PI / 3) * 7 / 15;
+    valve.opening_field[1 + 5 * 16 + 7] += 0.004 * Eigen::Vector3d(std::cos(theta), std::sin(theta), 0);
+  }
   const std::string closed = dir + "/valve.vtp", step = dir + "/valve-000001.vtp";
   pulmo::valve_geometry::write_valve_surface(valve, 0.0, closed);  // pulmo-fsi's input
   pulmo::valve_geometry::write_valve_surface(valve, c, step);      // what it writes at c
@@ -77,6 +83,12 @@ TEST(ValveBandMatchesSolver, ClosedValve) {
 
 TEST(ValveBandMatchesSolver, HalfOpenValveWithFreeEdgesInTheFlow) {
   const auto r = compare_at_opening(0.5, scratch("half-open"));
+  EXPECT_GT(r.nodes_compared, 200);
+  EXPECT_GT(r.nodes_in_band, 100);
+}
+
+TEST(ValveBandMatchesSolver, OpenValveWhoseShapeFolds) {
+  const auto r = compare_at_opening(0.5, scratch("folded"), true);
   EXPECT_GT(r.nodes_compared, 200);
   EXPECT_GT(r.nodes_in_band, 100);
 }

@@ -95,16 +95,15 @@ TEST_F(BadInput, EmptyFile) {
   expect_refused("-i " + file("empty.stl") + " --length-unit mm", {"empty.stl", "empty"});
 }
 
+// A capped model in cm with ModelFaceID caps: the repository's own synthetic Y.
+const std::string synthetic_y = std::string(PULMO_SOURCE_DIR) + "/tests/golden/inputs/synthetic-y-cm.vtp";
+
 TEST_F(BadInput, ClosedSurfaceWhereHolesAreExpected) {
-  const std::string demo = std::string(PULMO_SOURCE_DIR) + "/../shared/data/sv-demo-aorta-iliac/demo.vtp";
-  if (!fs::exists(demo)) GTEST_SKIP();
-  expect_refused("-i " + demo + " --length-unit cm", {"demo.vtp", "closed", "no open ends"});
+  expect_refused("-i " + synthetic_y + " --length-unit cm", {"synthetic-y-cm.vtp", "closed", "no open ends"});
 }
 
 TEST_F(BadInput, MoreHolesThanExpected) {
-  const std::string demo = std::string(PULMO_SOURCE_DIR) + "/../shared/data/sv-demo-aorta-iliac/demo.vtp";
-  if (!fs::exists(demo)) GTEST_SKIP();
-  expect_refused("-i " + demo + " --length-unit cm --set input/drop_cells_array=ModelFaceID " +
+  expect_refused("-i " + synthetic_y + " --length-unit cm --set input/drop_cells_array=ModelFaceID " +
                      "--set input/drop_cell_values=3,4,5 --set input/max_open_ends=2",
                  {"3 open ends", "more than the 2 expected", "diameter"});
 }

@@ -41,6 +41,9 @@ namespace {
 const std::string shared_data = std::string(PULMO_SOURCE_DIR) + "/../shared/data";
 const std::string demo_vtp = shared_data + "/sv-demo-aorta-iliac/demo.vtp";
 const std::string bifurcation_vtp = shared_data + "/sv-simple-bifurcation/bifurcation.vtp";
+// The in-repository stand-in (tests/golden/inputs/README.md): a capped Y in cm with
+// SimVascular's ModelFaceID numbering (3 inflow, 4 and 5 outlets); runs in every clone.
+const std::string synthetic_y_vtp = std::string(PULMO_SOURCE_DIR) + "/tests/golden/inputs/synthetic-y-cm.vtp";
 
 SurfaceConfig config_without_remeshing(const std::string& unit = "") {
   Parameters p;
@@ -361,17 +364,18 @@ TEST(SurfaceTags, OutletOrderRule) {
   EXPECT_FALSE(outlet_before(a, a));
 }
 
-TEST(SurfaceTags, ShuffledTrianglesGiveTheSameIds) {
-  if (!have_shared_data()) GTEST_SKIP() << "no " << demo_vtp;
+// The caps dropped (ModelFaceID 3, 4, 5), the open surface shuffled: the same ids, with and
+// without remeshing. Returns the remeshed cap centroids by tag.
+std::map<int, Vec3> check_shuffled_ids(const std::string& file) {
   auto c = config_with({{"remesh/enabled", "false"}, {"input/drop_cells_array", "ModelFaceID"},
                         {"input/drop_cell_values", "3,4,5"}},
                        "cm");
-  const Reference ref = open_reference(demo_vtp, {3, 4, 5});
-  const auto base = process_surface(ref.open, "demo", c);
+  const Reference ref = open_reference(file, {3, 4, 5});
+  const auto base = process_surface(ref.open, file, c);
   // Shuffle the open surface (caps already dropped, so the array is not needed).
   auto c2 = c;
   c2.drop_cells_array.clear();
-  TriMesh open = from_polydata(ref.open, "demo");
+  TriMesh open = from_polydata(ref.open, file);
   {
     vtkDataArray* ids = ref.open->GetCellData()->GetArray("ModelFaceID");
     TriMesh kept = open;
@@ -384,30 +388,41 @@ TEST(SurfaceTags, ShuffledTrianglesGiveTheSameIds) {
   }
   const auto expected = tags_by_centroid(base.mesh);
   for (unsigned seed : {1u, 2u, 3u}) {
-    const auto res = process_surface(with_unit(shuffled(open, seed), ""), "demo-shuffled", c2);
-    EXPECT_EQ(tags_by_centroid(res.mesh), expected) << "seed " << seed;
+    const auto res = process_surface(with_unit(shuffled(open, seed), ""), file + " shuffled", c2);
+    EXPECT_EQ(tags_by_centroid(res.mesh), expected) << file << ", seed " << seed;
   }
   // With remeshing the triangles differ, the cap each id names does not.
   auto c3 = c2;
   c3.remesh = true;
   c3.sizing.h = 0.003;
   c3.sizing_auto = false;
-  const auto r1 = process_surface(with_unit(open, ""), "demo", c3);
-  const auto r2 = process_surface(with_unit(shuffled(open, 9), ""), "demo-shuffled", c3);
+  const auto r1 = process_surface(with_unit(open, ""), file, c3);
+  const auto r2 = process_surface(with_unit(shuffled(open, 9), ""), file + " shuffled", c3);
   const auto c1 = cap_centroids(r1), cc2 = cap_centroids(r2);
-  ASSERT_EQ(c1.size(), 3u);
-  for (const auto& [tag, x] : c1) EXPECT_LT((x - cc2.at(tag)).norm(), 1e-4) << "tag " << tag;
+  EXPECT_EQ(c1.size(), 3u) << file;
+  for (const auto& [tag, x] : c1) EXPECT_LT((x - cc2.at(tag)).norm(), 1e-4) << file << ", tag " << tag;
+  return c1;
+}
+
+TEST(SurfaceTags, ShuffledTrianglesGiveTheSameIds) {
+  check_shuffled_ids(synthetic_y_vtp);
+  if (!have_shared_data()) GTEST_SKIP() << "checked on " << synthetic_y_vtp << " only: no " << demo_vtp;
+  const auto c1 = check_shuffled_ids(demo_vtp);
   // Outlets by decreasing area: the iliac (x > 0) is the larger.
   EXPECT_GT(c1.at(3).x(), 0.0);
 }
 
 TEST(SurfaceReference, CapsMatchTheRemovedOnes) {
-  if (!have_shared_data()) GTEST_SKIP() << "no shared data";
   struct Case {
     std::string file, unit, values;
     std::vector<int> caps;
   };
-  for (const Case& k : {Case{demo_vtp, "cm", "3,4,5", {3, 4, 5}}, Case{bifurcation_vtp, "mm", "1,3,4", {1, 3, 4}}}) {
+  std::vector<Case> cases{Case{synthetic_y_vtp, "cm", "3,4,5", {3, 4, 5}}};
+  if (have_shared_data()) {
+    cases.push_back(Case{demo_vtp, "cm", "3,4,5", {3, 4, 5}});
+    cases.push_back(Case{bifurcation_vtp, "mm", "1,3,4", {1, 3, 4}});
+  }
+  for (const Case& k : cases) {
     const Reference ref = open_reference(k.file, k.caps);
     auto c = config_with({{"remesh/enabled", "false"}, {"input/drop_cells_array", "ModelFaceID"},
                           {"input/drop_cell_values", k.values}},
@@ -451,6 +466,31 @@ TEST(SurfaceClip, RealTreeClippedCappedAndRemeshed) {
     EXPECT_NEAR(res.caps[k].diameter, 0.0105, 0.003);
     EXPECT_GT(res.caps[k].centroid.z(), -0.195);
   }
+  const auto q = quality_report(res.mesh);
+  EXPECT_GT(q["quality"]["min"].get<double>(), 0.4);
+}
+
+TEST(SurfaceClip, SyntheticYClippedCappedAndRemeshed) {
+  // The in-repository Y (cm, ModelFaceID caps): the LPA cut by a plane at its mid-section,
+  // the RPA by a branch clip 20 mm from the bifurcation (tests/golden/surface/synthetic-y-cm).
+  const Reference ref = open_reference(synthetic_y_vtp, {3, 4, 5});
+  auto c = config_with({{"input/drop_cells_array", "ModelFaceID"},
+                        {"input/drop_cell_values", "3,4,5"},
+                        {"clip/planes", "0.01486, 0.05384, 0.14671, 0.114, 0.876, 0.468"},
+                        {"clip/branches", "0.014477, 0.043756, 0.138451, 0.00075, 0.02368, 0.16203, 0.020"},
+                        {"caps/expected_ends", "3"},
+                        {"remesh/edge_length", "0.003"}},
+                       "cm");
+  const auto res = process_surface(ref.open, "synthetic Y", c);
+  expect_watertight(res.mesh);
+  ASSERT_EQ(res.caps.size(), 3u);
+  ASSERT_EQ(res.report["clipping"].size(), 2u);
+  for (const auto& clip : res.report["clipping"]) EXPECT_GT(clip["triangles_removed"].get<int>(), 0);
+  EXPECT_LT(enclosed_volume(res.mesh, {}), 0.95 * ref.volume * 1e-6);
+  EXPECT_GT(enclosed_volume(res.mesh, {}), 0.70 * ref.volume * 1e-6);
+  // The outlets are the cut sections: the RPA's 17 mm and the LPA's 15-16 mm.
+  EXPECT_NEAR(res.caps[1].diameter, 0.0174, 0.0015);
+  EXPECT_NEAR(res.caps[2].diameter, 0.0161, 0.0015);
   const auto q = quality_report(res.mesh);
   EXPECT_GT(q["quality"]["min"].get<double>(), 0.4);
 }

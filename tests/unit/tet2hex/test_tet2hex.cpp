@@ -275,17 +275,27 @@ TEST(Tet2hex, GmshExportHasEveryCellAndTag) {
   EXPECT_EQ(physical, (std::set<int>{0, 1, 2, 3}));
 }
 
-TEST(Tet2hex, SharedDataAortaIliacThroughBothStages) {
-  const std::string file = std::string(PULMO_SOURCE_DIR) + "/../shared/data/sv-demo-aorta-iliac/demo.vtp";
-  if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " is not here";
+// A capped model in cm tagged by ModelFaceID through both stages.
+void expect_model_through_both_stages(const std::string& file, const std::string& tag_map) {
   auto surface = read_surface(file);
   scale_to_metres(surface, 0.01);
   tetmesh::Options o;
   o.tag_array = "ModelFaceID";
-  o.tag_map = tetmesh::parse_tag_map("1:1, 2:1, 3:2, 4:3, 5:4", "test");
+  o.tag_map = tetmesh::parse_tag_map(tag_map, "test");
   auto tets = tetmesh::generate_tet_mesh(tetmesh::prepare_surface(surface, o, file), o, file).grid;
   auto hex = split_tets_to_hexes(tets, file);
   expect_split_is_exact(tets, hex);
+}
+
+TEST(Tet2hex, SyntheticYThroughBothStages) {
+  expect_model_through_both_stages(std::string(PULMO_SOURCE_DIR) + "/tests/golden/inputs/synthetic-y-cm.vtp",
+                                   "1:1, 3:2, 4:3, 5:4");
+}
+
+TEST(Tet2hex, SharedDataAortaIliacThroughBothStages) {
+  const std::string file = std::string(PULMO_SOURCE_DIR) + "/../shared/data/sv-demo-aorta-iliac/demo.vtp";
+  if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " is not here";
+  expect_model_through_both_stages(file, "1:1, 2:1, 3:2, 4:3, 5:4");
 }
 
 TEST(Tet2hex, InvertedHexahedronFailsLoudly) {

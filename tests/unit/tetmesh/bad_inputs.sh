@@ -36,13 +36,13 @@ expect tetgen-failure-diagnosed 1 "TetGen failed" \
 expect mm-declared-as-m 1 "implausible" "$bin/pulmo-tetmesh" -i "$tmp/tube-in-mm.vtp" -o "$tmp/out/e.vtu"
 expect wrong-tag-array 1 "no cell array 'ModelFaceID'" \
   "$bin/pulmo-tetmesh" -i "$tmp/tube.vtp" -o "$tmp/out/f.vtu" --set input/tag_array=ModelFaceID
-bif=$(dirname "$0")/../../../../shared/data/sv-simple-bifurcation/bifurcation.vtp
-if [ -f "$bif" ]; then  # TetGen that does not finish in time is stopped and reported
-  expect tetgen-timeout 1 "did not finish within tetgen/timeout" timeout 60 "$bin/pulmo-tetmesh" -i "$bif" \
-    --length-unit mm --set input/tag_array=ModelFaceID --set "input/tag_map=2:1, 4:2, 1:3, 3:4" \
-    --set sizing/factor=0.2 --set tetgen/timeout=1 -o "$tmp/out/t.vtu"
-  [ -e "$tmp/out/t.vtu" ] && { echo "FAIL output t.vtu left behind"; fail=1; }
-fi
+# TetGen that does not finish in time is stopped and reported: the repository's synthetic Y
+# (cm, ModelFaceID) with a very fine interior, which takes TetGen far longer than 1 s.
+y=$(dirname "$0")/../../golden/inputs/synthetic-y-cm.vtp
+expect tetgen-timeout 1 "did not finish within tetgen/timeout" timeout 60 "$bin/pulmo-tetmesh" -i "$y" \
+  --length-unit cm --set input/tag_array=ModelFaceID --set "input/tag_map=1:1, 3:2, 4:3, 5:4" \
+  --set sizing/factor=0.1 --set tetgen/timeout=1 -o "$tmp/out/t.vtu"
+[ -e "$tmp/out/t.vtu" ] && { echo "FAIL output t.vtu left behind"; fail=1; }
 for f in a b c d e f; do
   [ -e "$tmp/out/$f.vtu" ] && { echo "FAIL output $f.vtu left behind"; fail=1; }
 done

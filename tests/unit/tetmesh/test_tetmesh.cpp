@@ -225,7 +225,8 @@ TEST(Tetmesh, TetgenDetectionAsPreCheck) {
   EXPECT_NO_THROW(generate_tet_mesh(prepare_surface(test_surfaces::make_tube(), o, "tube"), o, "tube"));
 }
 
-// The SimVascular surfaces in shared/data: capped, tagged by ModelFaceID, in cm and mm.
+// Capped surfaces tagged by ModelFaceID, in cm and mm: the repository's synthetic Y
+// (tests/golden/inputs) and, where ../shared/data is present, SimVascular's two.
 struct SharedCase {
   std::string path, unit, tag_map;
   std::set<int> tags;
@@ -235,7 +236,7 @@ class SharedData : public ::testing::TestWithParam<SharedCase> {};
 
 TEST_P(SharedData, MeshesWithTagsAndExactVolume) {
   const SharedCase& c = GetParam();
-  const std::string file = std::string(PULMO_SOURCE_DIR) + "/../shared/data/" + c.path;
+  const std::string file = std::string(PULMO_SOURCE_DIR) + "/" + c.path;
   if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " is not here";
   auto surface = read_surface(file);
   scale_to_metres(surface, metres_per(c.unit, file));
@@ -254,5 +255,8 @@ TEST_P(SharedData, MeshesWithTagsAndExactVolume) {
 
 INSTANTIATE_TEST_SUITE_P(
     Surfaces, SharedData,
-    ::testing::Values(SharedCase{"sv-simple-bifurcation/bifurcation.vtp", "mm", "2:1, 4:2, 1:3, 3:4", {1, 2, 3, 4}},
-                      SharedCase{"sv-demo-aorta-iliac/demo.vtp", "cm", "1:1, 2:1, 3:2, 4:3, 5:4", {1, 2, 3, 4}}));
+    ::testing::Values(SharedCase{"tests/golden/inputs/synthetic-y-cm.vtp", "cm", "1:1, 3:2, 4:3, 5:4", {1, 2, 3, 4}},
+                      SharedCase{"../shared/data/sv-simple-bifurcation/bifurcation.vtp", "mm", "2:1, 4:2, 1:3, 3:4",
+                                 {1, 2, 3, 4}},
+                      SharedCase{"../shared/data/sv-demo-aorta-iliac/demo.vtp", "cm", "1:1, 2:1, 3:2, 4:3, 5:4",
+                                 {1, 2, 3, 4}}));

@@ -4,9 +4,11 @@ add_test(NAME validation.fsi.poiseuille_rate COMMAND unit.fsi.poiseuille --gtest
 set_tests_properties(validation.fsi.poiseuille_rate PROPERTIES LABELS validation TIMEOUT 1800
   ENVIRONMENT "${PULMO_TEST_ENV};PULMO_FSI_LONG=1")
 # The same study on pipes meshed by Pulmo's own stages: the third level (surface edge
-# 1.25 mm, 163 thousand hexahedra, 4.3 GB, 14 min CPU) is too slow for make test.
+# 1.25 mm, 163 thousand hexahedra, 4.3 GB, 14 min CPU) is too slow for make test; pulmo-post's
+# wall shear stress on the valve-less pipe is checked to 2 % on that level too.
 if(TARGET unit.fsi.poiseuille_stages)
-  add_test(NAME validation.fsi.poiseuille_stages_rate COMMAND unit.fsi.poiseuille_stages --gtest_filter=*SecondOrder*)
+  add_test(NAME validation.fsi.poiseuille_stages_rate COMMAND unit.fsi.poiseuille_stages
+           --gtest_filter=*SecondOrder*:*ValvelessPipe*)
   set_tests_properties(validation.fsi.poiseuille_stages_rate PROPERTIES LABELS validation TIMEOUT 7200
     ENVIRONMENT "${PULMO_TEST_ENV};PULMO_FSI_LONG=1")
 endif()

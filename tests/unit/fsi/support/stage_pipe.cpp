@@ -91,6 +91,17 @@ StagePipe mesh_pipe_with_stages(const OpenTubeSpec& tube, double edge_length, co
   return p;
 }
 
+int run_pulmo_post(const std::string& run_folder, const std::string& hex_file, const std::vector<std::string>& settings,
+                   const std::string& post_folder, std::string& output) {
+  std::filesystem::remove_all(post_folder);
+  std::string command = bin("pulmo-post") + " --run " + run_folder + " --mesh " + hex_file + " -o " + post_folder +
+                        " --set images/enabled=false";
+  for (const auto& s : settings) command += " --set " + quoted(s);
+  const auto r = run_command(command, post_folder + ".log");
+  output = r.output;
+  return r.code;
+}
+
 std::vector<double> run_pulmo_fsi(const std::string& hex_file, const std::vector<std::string>& settings,
                                   const std::string& run_folder, nlohmann::json& summary,
                                   const std::string& launcher) {

@@ -45,6 +45,11 @@ std::vector<double> run_pulmo_fsi(const std::string& hex_file, const std::vector
                                   const std::string& run_folder, nlohmann::json& summary,
                                   const std::string& launcher = "");
 
+// Runs pulmo-post on a run folder with "--set" assignments (images off); returns its exit
+// code and fills `output` with what it printed.
+int run_pulmo_post(const std::string& run_folder, const std::string& hex_file, const std::vector<std::string>& settings,
+                   const std::string& post_folder, std::string& output);
+
 // Q1 interpolation of node values (stride `stride`, component `component`) at x; throws if
 // x lies in no hexahedron.
 double interpolate_at(const mesh::HexMesh& mesh, const std::vector<double>& values, int stride, int component,
