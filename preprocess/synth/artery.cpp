@@ -25,27 +25,11 @@
 #include "pipeline/units.hpp"
 #include "preprocess/synth/mesh_checks.hpp"
 #include "preprocess/synth/simplify.hpp"
+#include "preprocess/synth/synth_math.hpp"
 
 namespace pulmo::synth {
 
 namespace {
-
-constexpr double pi = 3.14159265358979323846;
-double rad(double deg) { return deg * pi / 180.0; }
-
-double smoothstep(double a, double b, double x) {
-  if (b <= a) return x < a ? 0.0 : 1.0;
-  const double t = std::clamp((x - a) / (b - a), 0.0, 1.0);
-  return t * t * (3 - 2 * t);
-}
-
-// Polynomial smooth minimum: equals min(a, b) when |a - b| >= k, otherwise rounds the
-// junction with a fillet of about k (no crease where two tubes meet).
-double smooth_min(double a, double b, double k) {
-  if (k <= 0) return std::min(a, b);
-  const double h = std::max(k - std::abs(a - b), 0.0) / k;
-  return std::min(a, b) - h * h * k * 0.25;
-}
 
 Eigen::Matrix3d rotation_zyx(const std::array<double, 3>& deg) {
   return (Eigen::AngleAxisd(rad(deg[0]), Vec3::UnitZ()) *
@@ -59,63 +43,6 @@ nlohmann::json to_json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 void require(bool ok, const std::string& message) {
   if (!ok) throw InputError(message);
 }
-
-// Blend radii used in the lumen function (mm).
-struct Blends {
-  double sinus, carina, bifurcation;
-};
-Blends blends_of(const ArteryShape& s) {
-  return {std::min(2.5, s.sinus_bulge), 0.75 * s.blend_radius, s.blend_radius};
-}
-
-// Smooth random field of unit standard deviation and correlation length `spacing`:
-// Gaussian values on a lattice (hashed from the seed, so no storage), blended with
-// smoothstep weights. Added to the lumen function it roughens the iso-surface like a
-// segmentation's voxel noise, and an iso-surface can never fold or self-intersect.
-class ValueNoise {
- public:
-  ValueNoise(double spacing, long seed) : spacing_(spacing), seed_(static_cast<uint64_t>(seed)) {
-    std::mt19937_64 rng(seed_ + 17);
-    std::uniform_real_distribution<double> uniform(0, 100);
-    double sq = 0;
-    const int n = 20000;
-    for (int i = 0; i < n; ++i) {
-      const double v = raw(Vec3(uniform(rng), uniform(rng), uniform(rng)));
-      sq += v * v;
-    }
-    scale_ = 1.0 / std::sqrt(sq / n);
-  }
-  double operator()(const Vec3& x) const { return scale_ * raw(x); }
-
- private:
-  static uint64_t mix(uint64_t z) {  // splitmix64
-    z += 0x9e3779b97f4a7c15ULL;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  double gaussian(long i, long j, long k) const {
-    uint64_t h = mix(seed_ ^ mix(static_cast<uint64_t>(i) ^ mix(static_cast<uint64_t>(j) ^ mix(static_cast<uint64_t>(k)))));
-    const double u1 = (static_cast<double>(h >> 11) + 0.5) / 9007199254740992.0;
-    h = mix(h);
-    const double u2 = (static_cast<double>(h >> 11) + 0.5) / 9007199254740992.0;
-    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * pi * u2);
-  }
-  double raw(const Vec3& x) const {
-    const Vec3 q = x / spacing_;
-    const long i = static_cast<long>(std::floor(q.x())), j = static_cast<long>(std::floor(q.y())),
-               k = static_cast<long>(std::floor(q.z()));
-    const double wx = smoothstep(0, 1, q.x() - i), wy = smoothstep(0, 1, q.y() - j), wz = smoothstep(0, 1, q.z() - k);
-    double v = 0;
-    for (int c = 0; c < 8; ++c) {
-      const int a = c & 1, b = (c >> 1) & 1, d = (c >> 2) & 1;
-      v += (a ? wx : 1 - wx) * (b ? wy : 1 - wy) * (d ? wz : 1 - wz) * gaussian(i + a, j + b, k + d);
-    }
-    return v;
-  }
-  double spacing_, scale_ = 1;
-  uint64_t seed_;
-};
 
 }  // namespace
 
@@ -146,7 +73,11 @@ ArteryShape preset_shape(const std::string& name) {
     s.origin = Vec3(-5, 30, 90);
     return s;
   }
-  throw InputError(fmt::format("unknown preset '{}' (valid: patient-a, patient-b)", name));
+  if (name == "tree") {  // patient-a's root, RPA and LPA, then three generations of Murray splits
+    s.generations = 4;
+    return s;
+  }
+  throw InputError(fmt::format("unknown preset '{}' (valid: patient-a, patient-b, tree)", name));
 }
 
 void validate(const ArteryShape& s, const ArteryMeshing& m, const LandmarkOptions& lm) {
@@ -203,6 +134,7 @@ void validate(const ArteryShape& s, const ArteryMeshing& m, const LandmarkOption
   require(m.grid_spacing > 0 && m.grid_spacing <= 0.1 * r_min,
           fmt::format("mesh/grid_spacing = {} mm must lie in (0, {:.2f}] mm (a tenth of the "
                       "smallest radius)", m.grid_spacing, 0.1 * r_min));
+  if (s.generations > 1) validate_tree(s, m);
 }
 
 // ---------------------------------------------------------------- centrelines
@@ -227,7 +159,10 @@ ArteryModel::ArteryModel(const ArteryShape& shape) : shape_(shape) {
   build_trunk();
   build_branches();
   build_sinuses();
+  if (shape.generations > 1) build_tree();
 }
+
+long ArteryModel::outlet_count() const { return tree_ ? 1L << shape_.generations : 2L; }
 
 // RVOT, annulus and root are straight along local z (so the valve has one axis); the
 // trunk then turns by trunk_bend in the x-z plane, its curvature growing linearly.
@@ -264,7 +199,10 @@ void ArteryModel::build_branches() {
   const Vec3 n(-std::cos(phi), 0, -std::sin(phi));  // the bend's curvature direction
   const Vec3 binormal = t.cross(n);
   const Vec3 e = std::cos(rad(s.branch_plane_deg)) * n + std::sin(rad(s.branch_plane_deg)) * binormal;
+  bifurcation_plane_e_ = e;
   const double r_trunk = 0.5 * s.trunk_diameter;
+  // In a tree the RPA and LPA end where their daughters begin: no extension past an outlet.
+  const double extension = s.generations > 1 ? 0.0 : extension_;
   auto build = [&](Curve& c, double angle, double sign, double diameter, double length) {
     const Vec3 w = sign * e;
     const double r_branch = 0.5 * diameter;
@@ -274,7 +212,7 @@ void ArteryModel::build_branches() {
     const Vec3 d = std::cos(angle) * t + std::sin(angle) * w;
     const Vec3 arc_end = b + turn * (std::sin(angle) * t + (1 - std::cos(angle)) * w);
     const double ds = 0.25;
-    for (double sl = -0.5 * r_trunk; sl <= length + extension_ + 1e-9; sl += ds) {
+    for (double sl = -0.5 * r_trunk; sl <= length + extension + 1e-9; sl += ds) {
       Vec3 p, tan;
       if (sl <= 0) {
         p = b + sl * t, tan = t;
@@ -332,6 +270,7 @@ std::vector<ArteryModel::Sphere> ArteryModel::spheres_along(const Curve& c) {
 // ---------------------------------------------------------------- implicit lumen
 
 double ArteryModel::lumen_local(const Vec3& x) const {
+  if (tree_) return tree_lumen(x, nullptr);
   auto nearest = [&](const std::vector<Sphere>& spheres) {
     double f = 1e30;
     for (const auto& sp : spheres) f = std::min(f, (x - sp.centre).norm() - sp.radius);
@@ -346,6 +285,7 @@ double ArteryModel::lumen_local(const Vec3& x) const {
 }
 
 vtkSmartPointer<vtkImageData> ArteryModel::sample_local(double h, double noise, long seed) const {
+  if (tree_) throw InternalError("sample_local: a tree is sampled zone by zone (build_surface)");
   const double band = 10.0;  // beyond every blend radius: the far field is clamped here
   Vec3 lo = Vec3::Constant(1e30), hi = Vec3::Constant(-1e30);
   for (const auto* group : {&trunk_spheres_, &rpa_spheres_, &lpa_spheres_, &sinus_spheres_})
@@ -418,6 +358,7 @@ vtkSmartPointer<vtkImageData> ArteryModel::sample_local(double h, double noise, 
 // ---------------------------------------------------------------- open boundaries
 
 std::vector<OpenBoundary> ArteryModel::boundaries() const {
+  if (tree_) return tree_boundaries();
   std::vector<OpenBoundary> out;
   out.push_back({"inlet", to_patient(Vec3::Zero()), dir_to_patient(-Vec3::UnitZ()), shape_.rvot_diameter});
   auto outlet = [&](const std::string& name, const Curve& c, double length, double diameter) {
@@ -511,6 +452,7 @@ vtkSmartPointer<vtkPolyData> ArteryModel::in_patient_frame(vtkPolyData* local) c
 }
 
 vtkSmartPointer<vtkPolyData> ArteryModel::build_surface(const ArteryMeshing& m) const {
+  if (tree_) return build_tree_surface(m);
   log::info("sampling the implicit lumen on a {} mm grid", m.grid_spacing);
   auto image = sample_local(m.grid_spacing, m.surface_noise, m.seed);
   auto contour = vtkSmartPointer<vtkFlyingEdges3D>::New();
@@ -725,6 +667,7 @@ nlohmann::json ArteryModel::truth(const Landmarks& exact) const {
     j["boundaries"].push_back({{"name", b.name}, {"centre", to_json(b.centre)},
                                {"outward_normal", to_json(b.outward_normal)}, {"diameter", b.diameter}});
   j["landmarks_exact"] = landmarks_json(exact, 0.0, 0);
+  if (tree_) add_tree_truth(j);
   return j;
 }
 
@@ -739,7 +682,7 @@ ArteryOutputs generate_artery(const ArteryShape& shape, const ArteryMeshing& mes
             "{} non-manifold vertices, self-intersections: {}",
             out.surface->GetNumberOfPoints(), out.surface->GetNumberOfCells(), check.boundary_loops,
             check.nonmanifold_edges, check.nonmanifold_vertices, check.self_intersects ? "yes" : "none");
-  if (check.boundary_loops != 3 || check.nonmanifold_edges || check.nonmanifold_vertices ||
+  if (check.boundary_loops != 1 + model.outlet_count() || check.nonmanifold_edges || check.nonmanifold_vertices ||
       check.inconsistent_edges || check.self_intersects)
     throw NumericalError(fmt::format(
         "the generated artery is not a clean open surface ({} boundary loops, {} non-manifold "

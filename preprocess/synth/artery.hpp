@@ -1,6 +1,9 @@
 // The synthetic pulmonary artery of pulmo-synth (thesis 1.2 and 3.1): an implicit lumen
 // (a smooth union of sphere-swept tubes along centrelines, plus three sinus bulges),
 // contoured, opened by three planes, decimated and roughened like a segmentation export.
+// With artery/generations > 1 the RPA and LPA split further into a tree of uneven Murray
+// bifurcations (artery_tree.cpp), contoured zone by zone on sparse grids whose spacing
+// follows the local radius, each outlet opened by its own plane.
 //
 // Everything here is in millimetres (the one place Pulmo writes geometry in mm). The
 // shape is built in a local "valve frame" (z = valve axis, origin at the RVOT inlet
@@ -9,6 +12,7 @@
 // axis of the output.
 #pragma once
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -42,6 +46,15 @@ struct ArteryShape {
   double commissure_angle_deg = 20;  // azimuth of commissure 0 from the reference direction
   std::array<double, 3> rotation_deg{{20, -30, 10}};  // patient frame: Z, then Y, then X
   Vec3 origin{10, -40, 120};                           // RVOT inlet centre, patient frame
+  // The tree (preset "tree"). generations = 1: the RPA and LPA are the outlets
+  // (the patients). generations = G > 1: every vessel of generation g < G (the RPA and LPA
+  // are generation 1) splits into a major and a minor daughter by Murray's law,
+  // r_parent^3 = r_major^3 + r_minor^3, r_minor = split_ratio * r_major, at Murray's
+  // optimal angles; 2^G outlets.
+  long generations = 1;
+  double split_ratio = 0;          // r_minor / r_major; 0: chosen so that the narrowest outlet is outlet_diameter
+  double outlet_diameter = 1.5;    // the narrowest outlet when split_ratio = 0 [mm]
+  double branch_length_ratio = 5;  // a daughter's length: ratio * r + 1.5 r_parent (inside the junction)
 };
 
 struct ArteryMeshing {
@@ -56,10 +69,23 @@ struct LandmarkOptions {
   long seed = 2;
 };
 
-ArteryShape preset_shape(const std::string& name);  // "patient-a" | "patient-b"
+ArteryShape preset_shape(const std::string& name);  // "patient-a" | "patient-b" | "tree"
+// The split ratio (r_minor / r_major) a tree is built with, and the narrowest outlet it gives
+// [mm]: artery/split_ratio, or with 0 the ratio that makes the narrowest outlet (the minor
+// daughter's minor daughter ..., from the narrower of the RPA and LPA) outlet_diameter,
+// kept within [0.3, 0.85].
+struct TreeSplit {
+  double ratio, major_factor, minor_factor;  // r_major = major_factor r_parent, r_minor = minor_factor r_parent
+  double narrowest_outlet;                   // diameter [mm]
+};
+TreeSplit tree_split(const ArteryShape& shape);
+constexpr double min_tree_outlet_diameter = 1.0;  // [mm]: a narrower branch is refused
 // InputError with one sentence for a shape that cannot be built (negative sizes, a
 // branch wider than the trunk, noise comparable with a radius, ...).
 void validate(const ArteryShape& shape, const ArteryMeshing& meshing, const LandmarkOptions& lm);
+// The tree's own checks (called by validate when generations > 1): split ratio, narrowest
+// outlet (at least min_tree_outlet_diameter), and an estimate of the contouring work.
+void validate_tree(const ArteryShape& shape, const ArteryMeshing& meshing);
 
 // What the thesis picks by hand in the CT (section 3.2.2), in the patient frame [mm].
 struct Landmarks {
@@ -79,7 +105,7 @@ struct Section {
   double diameter;
 };
 struct OpenBoundary {
-  std::string name;  // "inlet", "outlet_rpa", "outlet_lpa"
+  std::string name;  // "inlet", "outlet_rpa", "outlet_lpa" (tree: "outlet_<branch>")
   Vec3 centre, outward_normal;
   double diameter;
 };
@@ -92,7 +118,8 @@ class ArteryModel {
   // the wall away from the blends.
   double lumen_local(const Vec3& x) const;
   // The implicit function sampled on a grid covering the lumen (local frame), plus a
-  // smooth random field of standard deviation `noise` [mm] near the wall.
+  // smooth random field of standard deviation `noise` [mm] near the wall. The patients
+  // only: a tree is sampled zone by zone on sparse grids inside build_surface.
   vtkSmartPointer<vtkImageData> sample_local(double spacing, double noise, long seed) const;
   static constexpr double noise_length = 2.0;  // correlation length of the roughness [mm]
   // Contour, open, decimate, roughen: the segmentation-like surface, patient frame.
@@ -108,6 +135,9 @@ class ArteryModel {
   double annulus_z() const { return shape_.rvot_length; }
   double ring_z() const { return shape_.rvot_length + shape_.sinus_height + shape_.ring_offset; }
   double ring_radius() const;  // wall radius in the ring plane
+
+  bool is_tree() const { return tree_ != nullptr; }
+  long outlet_count() const;  // 2 for the patients, 2^generations for a tree
 
  private:
   struct Sphere {
@@ -129,6 +159,17 @@ class ArteryModel {
   // > 0 where the open surface is kept; `gradient` receives the active plane's normal.
   double clip_scalar_local(const Vec3& x, Vec3* gradient = nullptr) const;
   vtkSmartPointer<vtkPolyData> in_patient_frame(vtkPolyData* local) const;
+
+  // The tree (artery_tree.cpp); null for the patients.
+  struct Tree;
+  std::shared_ptr<const Tree> tree_;
+  Vec3 bifurcation_plane_e_ = Vec3::Zero();  // the RPA/LPA plane's in-plane direction (build_branches)
+  void build_tree();
+  double tree_lumen(const Vec3& x, double* noise_scale) const;
+  vtkSmartPointer<vtkPolyData> build_tree_surface(const ArteryMeshing& meshing) const;
+  void calibrate_tree_roughness(vtkPolyData* surface_local, double sigma) const;
+  std::vector<OpenBoundary> tree_boundaries() const;
+  void add_tree_truth(nlohmann::json& truth) const;
 
   ArteryShape shape_;
   Eigen::Matrix3d rotation_;

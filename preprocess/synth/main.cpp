@@ -1,10 +1,11 @@
-// pulmo-synth: synthetic inputs with a known right answer (issue 3).
+// pulmo-synth: synthetic inputs with a known right answer.
 //
 // Purpose:     a segmentation-like pulmonary artery with its hand-picked landmarks and
 //              ground truth (`artery`), and a generic trileaflet valve template in its
 //              own frame (`valve`), the stand-in for the Zygote model of thesis 3.2.1.
 // Sample runs: pulmo-synth artery --preset patient-a -o data/cases/patient-a
 //              pulmo-synth artery --preset patient-b --set landmarks/noise=0 -o /tmp/b
+//              pulmo-synth artery --preset tree -o data/cases/tree
 //              pulmo-synth valve -o data/valve/template.vtp
 // Description: see preprocess/synth/README.md; anatomy after thesis 1.2, 3.1 and 3.2.
 #include <cstring>
@@ -29,7 +30,7 @@ namespace {
 const char* usage =
     "pulmo-synth: synthetic patients and the generic valve template\n"
     "Usage:\n"
-    "  pulmo-synth artery --preset patient-a|patient-b -o DIR [options]\n"
+    "  pulmo-synth artery --preset patient-a|patient-b|tree -o DIR [options]\n"
     "  pulmo-synth valve -o template.vtp [options]\n"
     "Run `pulmo-synth artery --help` or `pulmo-synth valve --help` for the options and parameters.\n";
 
@@ -38,14 +39,19 @@ int run_artery(int argc, char** argv) {
                       "Writes DIR/artery-open.stl, DIR/artery-open.vtp (millimetres, three open ends: RVOT\n"
                       "inlet, RPA, LPA), DIR/landmarks.json (six stent vertices, three commissures, ring\n"
                       "plane; with hand-picking noise) and DIR/truth.json (the generator's ground truth,\n"
-                      "read by tests only). Anatomy after thesis 1.2 and 3.1; landmarks after 3.2.2.",
+                      "read by tests only). Anatomy after thesis 1.2 and 3.1; landmarks after 3.2.2.\n"
+                      "--preset tree (or artery/generations > 1): patient-a's root, then uneven Murray\n"
+                      "bifurcations below the RPA and LPA, 2^generations outlets each opened by its own\n"
+                      "plane (16 by default, down to 1.5 mm across).",
                       "  pulmo-synth artery --preset patient-a -o data/cases/patient-a\n"
-                      "  pulmo-synth artery --preset patient-b --set landmarks/noise=0 -o /tmp/b"});
+                      "  pulmo-synth artery --preset patient-b --set landmarks/noise=0 -o /tmp/b\n"
+                      "  pulmo-synth artery --preset tree -o data/cases/tree\n"
+                      "  pulmo-synth artery --preset tree --set artery/generations=7 --set mesh/target_triangles=150000 -o /tmp/t"});
   stage.cli().name("pulmo-synth artery");
   pulmo::synth::declare_artery_parameters(stage.parameters());
   std::string dir, preset = "patient-a";
   stage.output("-o,--output", dir, "output folder (created if missing)");
-  stage.cli().add_option("--preset", preset, "patient-a or patient-b: the defaults of every artery/ key");
+  stage.cli().add_option("--preset", preset, "patient-a, patient-b or tree: the defaults of every artery/ key");
   return stage.run(argc, argv, [&] {
     const auto request = pulmo::synth::read_artery_parameters(stage.parameters(), preset);
     pulmo::log::info("preset {}; writing millimetres (a segmentation export's unit)", preset);

@@ -86,6 +86,37 @@ bool does_self_intersect(vtkPolyData* surface) {
   return PMP::does_self_intersect(mesh);
 }
 
+std::vector<Eigen::Vector3d> self_intersection_points(vtkPolyData* surface) {
+  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Mesh = CGAL::Surface_mesh<K::Point_3>;
+  namespace PMP = CGAL::Polygon_mesh_processing;
+  std::vector<K::Point_3> points;
+  for (vtkIdType i = 0; i < surface->GetNumberOfPoints(); ++i) {
+    const auto p = point_of(surface, i);
+    points.emplace_back(p.x(), p.y(), p.z());
+  }
+  std::vector<std::vector<std::size_t>> faces;
+  for (const auto& t : triangles_of(surface))
+    faces.push_back({static_cast<size_t>(t[0]), static_cast<size_t>(t[1]), static_cast<size_t>(t[2])});
+  if (!PMP::is_polygon_soup_a_polygon_mesh(faces))
+    throw InternalError("self-intersection check: the surface is not an oriented manifold");
+  Mesh mesh;
+  PMP::polygon_soup_to_polygon_mesh(points, faces, mesh);
+  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+  PMP::self_intersections(mesh, std::back_inserter(pairs));
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& pair : pairs)
+    for (auto f : {pair.first, pair.second}) {
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (auto v : CGAL::vertices_around_face(mesh.halfedge(f), mesh)) {
+        const auto& p = mesh.point(v);
+        c += Eigen::Vector3d(p.x(), p.y(), p.z()) / 3.0;
+      }
+      out.push_back(c);
+    }
+  return out;
+}
+
 SurfaceCheck check_surface(vtkPolyData* surface, bool self_intersections) {
   SurfaceCheck c;
   const auto tris = triangles_of(surface);

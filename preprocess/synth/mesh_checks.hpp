@@ -30,6 +30,8 @@ struct SurfaceCheck {
 // The surface must hold triangles only (InternalError otherwise).
 SurfaceCheck check_surface(vtkPolyData* surface, bool self_intersections);
 bool does_self_intersect(vtkPolyData* surface);
+// The centroids of the triangles that intersect another (non-adjacent) one.
+std::vector<Eigen::Vector3d> self_intersection_points(vtkPolyData* surface);
 
 // Boundary loops as ordered point ids.
 std::vector<std::vector<vtkIdType>> boundary_loops(vtkPolyData* surface);

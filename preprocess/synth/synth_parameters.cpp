@@ -36,6 +36,8 @@ const ShapeKey shape_keys[] = {
     {"artery/commissure_angle", "degree", "azimuth of commissure 0 about the valve axis", &ArteryShape::commissure_angle_deg, -360},
 };
 
+constexpr long tree_target_triangles = 40000;  // preset tree: about 2 MB of binary STL
+
 std::string list_text(const double* v, int n) {
   std::string out;
   for (int i = 0; i < n; ++i) out += (i ? ", " : "") + fmt::format("{}", v[i]);
@@ -52,9 +54,27 @@ void declare_artery_parameters(Parameters& p) {
               "rotation of the valve frame into the patient frame: about Z, then Y, then X (default: from --preset)");
   p.real_list("artery/origin", list_text(a.origin.data(), 3), "mm",
               "RVOT inlet centre in the patient frame (default: from --preset)");
+  // The tree: generations > 1 splits the RPA and LPA further.
+  p.integer("artery/generations", a.generations,
+            "vessel generations below the trunk: 1 = RPA and LPA are the outlets; G > 1 = uneven Murray "
+            "bifurcations down to generation G, 2^G outlets (default: from --preset; 1 for the patients, "
+            + std::to_string(preset_shape("tree").generations) + " for tree)", 1, 10);
+  p.real("artery/split_ratio", a.split_ratio, "",
+         "r_minor / r_major at every bifurcation below the RPA and LPA (r_parent^3 = r_major^3 + r_minor^3); "
+         "0 = the ratio that makes the narrowest outlet artery/outlet_diameter (within 0.3..0.85)", 0, 1);
+  p.real("artery/outlet_diameter", a.outlet_diameter, "mm",
+         "diameter of the tree's narrowest outlet when artery/split_ratio = 0 (at least 1 mm)", 0);
+  p.real("artery/branch_length_ratio", a.branch_length_ratio, "",
+         "a tree daughter's centreline length: ratio * its radius + 1.5 parent radii (the part inside the junction)",
+         2, 20);
   const ArteryMeshing m;
-  p.real("mesh/grid_spacing", m.grid_spacing, "mm", "voxel size of the contoured implicit lumen", 0.05, 5);
-  p.integer("mesh/target_triangles", m.target_triangles, "triangles after decimation (approximate)", 1000, 500000);
+  p.real("mesh/grid_spacing", m.grid_spacing, "mm",
+         "voxel size of the contoured implicit lumen (tree: the widest vessels' zone; narrower vessels get "
+         "min(grid_spacing, r / 4) automatically)", 0.05, 5);
+  p.integer("mesh/target_triangles", m.target_triangles,
+            "triangles after decimation (approximate; default " + std::to_string(m.target_triangles) + ", " +
+                std::to_string(tree_target_triangles) + " with --preset tree)",
+            1000, 500000);
   p.real("mesh/surface_noise", m.surface_noise, "mm",
          "standard deviation of the random normal displacement (segmentation roughness)", 0);
   p.integer("mesh/seed", m.seed, "random seed of the surface noise", 0);
@@ -76,6 +96,16 @@ ArteryRequest read_artery_parameters(Parameters& p, const std::string& preset) {
   const auto rot = p.get_point("artery/rotation"), origin = p.get_point("artery/origin");
   r.shape.rotation_deg = rot;
   r.shape.origin = Vec3(origin[0], origin[1], origin[2]);
+  if (!p.was_set("artery/generations")) p.set("artery/generations", std::to_string(base.generations), from);
+  r.shape.generations = p.get_int("artery/generations");
+  for (const auto& [key, member] : {std::pair<const char*, double ArteryShape::*>{"artery/split_ratio", &ArteryShape::split_ratio},
+                                    {"artery/outlet_diameter", &ArteryShape::outlet_diameter},
+                                    {"artery/branch_length_ratio", &ArteryShape::branch_length_ratio}}) {
+    if (!p.was_set(key)) p.set(key, fmt::format("{}", base.*member), from);
+    r.shape.*member = p.get_real(key);
+  }
+  if (preset == "tree" && !p.was_set("mesh/target_triangles"))
+    p.set("mesh/target_triangles", std::to_string(tree_target_triangles), from);
   r.meshing.grid_spacing = p.get_real("mesh/grid_spacing");
   r.meshing.target_triangles = p.get_int("mesh/target_triangles");
   r.meshing.surface_noise = p.get_real("mesh/surface_noise");
