@@ -5,8 +5,9 @@
 #   make -f pipeline/stages.mk surface CASE=...        (one stage and what it needs)
 #   make -f pipeline/stages.mk trial|cycle|sweep|calibrate CASE=... RES=...
 #
-# A case folder holds the input surface (artery-open.stl, or SURFACE=... in case.mk),
-# landmarks.json and, optionally, parameter files. A stage reads the defaults' parameter file
+# A case folder holds the input surface (artery-open.stl, or its only .stl/.vtp, or
+# SURFACE=... in case.mk), optionally landmarks.json (else pulmo-landmarks finds them) and
+# parameter files. A stage reads the defaults' parameter file
 # (data/defaults/<stage>.<RES>.prm, else data/defaults/<stage>.prm), then the case's own
 # (CASE/<stage>.<RES>.prm, else CASE/<stage>.prm), which overrides only what it sets (the
 # calibrated valve of data/cases/patient-*/fsi.<RES>.prm). CASE/case.mk may set the variables below (SURFACE,
@@ -25,9 +26,15 @@ CASE_NAME := $(notdir $(CASE_DIR))
 RUNS ?= $(TOP)/runs
 RUN := $(abspath $(RUNS))/$(CASE_NAME)/$(RES)
 
-SURFACE := $(CASE_DIR)/artery-open.stl
-SURFACE_UNIT := mm
-LANDMARKS := $(CASE_DIR)/landmarks.json
+# The input surface: artery-open.stl, else the case folder's only .stl or .vtp.
+SURFACE := $(firstword $(wildcard $(CASE_DIR)/artery-open.stl) \
+             $(if $(word 2,$(wildcard $(CASE_DIR)/*.stl $(CASE_DIR)/*.vtp)),,$(wildcard $(CASE_DIR)/*.stl $(CASE_DIR)/*.vtp)))
+# Empty: the file's LengthUnit, else the unit pulmo-surface infers from the open ends (it
+# says which, and why).
+SURFACE_UNIT :=
+# The case's landmarks.json wins; without one, pulmo-landmarks finds them (below).
+LANDMARKS = $(or $(wildcard $(CASE_DIR)/landmarks.json),$(AUTO_LANDMARKS))
+AUTO_LANDMARKS = $(RUN)/landmarks.json
 CIRC_PRESET := pulmo-thesis
 TEMPLATE := $(TOP)/data/valve/template.vtp
 # Pressure boundaries of the 3D run: empty means "inlet (tag 2): p_in, every outlet: p_out",
@@ -53,11 +60,12 @@ print-prm:
 # say(text): a progress line with the wall-clock time, so each stage's duration shows.
 say = @echo "== [$(CASE_NAME)/$(RES) $$(date +%H:%M:%S)] $(1)"
 
-.PHONY: patient circulation surface tetmesh tet2hex valve-place valve-open fsi post \
+.PHONY: patient circulation landmarks surface tetmesh tet2hex valve-place valve-open fsi post \
         trial cycle sweep calibrate calibrate-valve print-prm
 patient: $(RUN)/post/report.html
 	@echo "== [$(CASE_NAME)/$(RES)] done: report in $(RUN)/post/report.html"
 circulation: $(RUN)/circulation/bc.csv
+landmarks: $(LANDMARKS)
 surface: $(RUN)/surface.vtp
 tetmesh: $(RUN)/tet.vtu
 tet2hex: $(RUN)/hex.vtu
@@ -79,10 +87,26 @@ LANDMARK_PY = python3 -c "import json,sys;d=json.load(open(sys.argv[1]));s={'mm'
 valve_plane_flags = $$($(LANDMARK_PY) point 2>/dev/null | sed 's/^point=/--set remesh\/valve_point=/') \
                     $$($(LANDMARK_PY) normal 2>/dev/null | sed 's/^normal=/--set remesh\/valve_normal=/')
 
-$(RUN)/surface.vtp: $(SURFACE) $(call prm_of,surface) | $(RUN)
+unit_flag = $(if $(SURFACE_UNIT),--length-unit $(SURFACE_UNIT))
+check_surface = @[ -n "$(SURFACE)" ] || { echo "pulmo: case folder '$(CASE_DIR)' has no artery-open.stl and not exactly one .stl or .vtp: set SURFACE in its case.mk" >&2; exit 1; }
+
+$(RUN)/surface.vtp: $(SURFACE) $(call prm_of,surface) | $(RUN) $(LANDMARKS)
+	$(check_surface)
 	$(call say,surface: repair + cap + tag + remesh (thesis 3.1))
-	$(BIN)/pulmo-surface -i $(SURFACE) --length-unit $(SURFACE_UNIT) $(call prm_flag,surface) \
+	$(BIN)/pulmo-surface -i $(SURFACE) $(unit_flag) $(call prm_flag,surface) \
 	  $(valve_plane_flags) -o $@
+
+# Landmarks for a case that brings none: the surface capped and tagged with the case's
+# surface parameters at the input's own edge length (no preset: the valve plane is not
+# known yet), then pulmo-landmarks on it.
+$(RUN)/landmarks-capped.vtp: $(SURFACE) $(call prm_of,surface) | $(RUN)
+	$(check_surface)
+	$(call say,landmarks: the case has no landmarks.json: capping for pulmo-landmarks)
+	$(BIN)/pulmo-surface -i $(SURFACE) $(unit_flag) $(call prm_flag,surface) \
+	  --set remesh/preset=none --set remesh/sizing=constant --set remesh/edge_length=0 -o $@
+$(AUTO_LANDMARKS): $(RUN)/landmarks-capped.vtp $(call prm_of,landmarks)
+	$(call say,landmarks: ring plane + stent vertices + commissures found on the artery (pulmo-landmarks))
+	$(BIN)/pulmo-landmarks -i $< $(call prm_flag,landmarks) -o $@
 
 $(RUN)/tet.vtu: $(RUN)/surface.vtp $(call prm_of,tetmesh)
 	$(call say,tetmesh: TetGen tetrahedra (thesis 3.1))

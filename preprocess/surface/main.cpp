@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   std::string input, output, unit, inlet;
   stage.input("-i,--input", input, "the segmented surface (.stl .vtp .ply .obj)");
   stage.output("-o,--output", output, "the capped, tagged surface (.vtp, metres)");
-  stage.cli().add_option("--length-unit", unit, "length unit of the input: mm, cm or m (default: the file's LengthUnit)");
+  stage.cli().add_option("--length-unit", unit, "length unit of the input: mm, cm or m (default: the file's LengthUnit, else inferred from its largest opening)");
   stage.cli().add_option("--inlet", inlet, "x,y,z [m]: the inlet is the cap nearest this point (caps/inlet_point)");
   return stage.run(argc, argv, [&] {
     if (!inlet.empty()) stage.parameters().set("caps/inlet_point", inlet, "--inlet");

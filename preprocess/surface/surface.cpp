@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
+#include <map>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -33,6 +35,9 @@ void declare_surface_parameters(Parameters& p) {
       .text("input/drop_cells_array", "",
             "cell array selecting cells to drop before anything else (e.g. ModelFaceID to uncap a SimVascular model)")
       .real_list("input/drop_cell_values", "", "", "values of input/drop_cells_array whose cells are dropped")
+      .boolean("input/uncap_flat_faces", true,
+               "without input/drop_cells_array: drop the flat faces of a ModelFaceID cell array, the caps of a "
+               "model exported capped (SimVascular)")
       .integer("input/max_open_ends", 0, "refuse an input with more open ends than this (0: no limit)", 0)
       .boolean("input/check_size", true,
                "refuse a surface whose size in metres is implausible for an artery (a unit mistake)")
@@ -157,6 +162,7 @@ SurfaceConfig read_surface_config(const Parameters& p) {
   c.keep_all_components = p.get_bool("input/keep_all_components");
   c.drop_cells_array = p.get_text("input/drop_cells_array");
   for (double v : p.get_real_list("input/drop_cell_values")) c.drop_cell_values.push_back(static_cast<int>(std::lround(v)));
+  c.uncap_flat_faces = p.get_bool("input/uncap_flat_faces");
   c.max_open_ends = static_cast<int>(p.get_int("input/max_open_ends"));
   c.check_size = p.get_bool("input/check_size");
   const auto size = p.get_real_list("input/plausible_size");
@@ -269,10 +275,64 @@ SurfaceConfig read_surface_config(const Parameters& p) {
 namespace {
 
 // Cells of the input whose `array` value is listed are dropped (uncapping a model).
-vtkSmartPointer<vtkPolyData> drop_cells(vtkPolyData* in, const SurfaceConfig& c, const std::string& file) {
+constexpr const char* kModelFaceArray = "ModelFaceID";  // SimVascular's face ids
+
+// The values of `face_ids` whose cells all lie in one plane (within 1e-4 of the face's
+// size): the flat caps of a model exported capped (SimVascular's ModelFaceID). The
+// vessel wall is never flat. Empty when every face is flat (nothing would be left).
+std::vector<int> flat_faces(vtkPolyData* in, vtkDataArray* face_ids) {
+  std::map<int, std::vector<vtkIdType>> cells_of;
+  for (vtkIdType i = 0; i < in->GetNumberOfCells(); ++i)
+    cells_of[static_cast<int>(std::lround(face_ids->GetTuple1(i)))].push_back(i);
+  std::vector<int> flat;
+  for (const auto& [id, cells] : cells_of) {
+    std::vector<Vec3> pts;
+    Vec3 normal = Vec3::Zero(), centre = Vec3::Zero();
+    for (vtkIdType cell : cells) {
+      vtkIdType n = 0;
+      const vtkIdType* ids = nullptr;
+      in->GetCellPoints(cell, n, ids);
+      std::vector<Vec3> corner(n);
+      for (vtkIdType k = 0; k < n; ++k) {
+        double x[3];
+        in->GetPoint(ids[k], x);
+        corner[k] = Vec3(x[0], x[1], x[2]);
+        pts.push_back(corner[k]);
+        centre += corner[k];
+      }
+      for (vtkIdType k = 1; k + 1 < n; ++k) normal += (corner[k] - corner[0]).cross(corner[k + 1] - corner[0]);
+    }
+    if (pts.empty() || normal.norm() == 0) continue;
+    centre /= static_cast<double>(pts.size());
+    normal.normalize();
+    Vec3 lo = pts.front(), hi = pts.front();
+    double off_plane = 0;
+    for (const Vec3& x : pts) {
+      lo = lo.cwiseMin(x);
+      hi = hi.cwiseMax(x);
+      off_plane = std::max(off_plane, std::abs((x - centre).dot(normal)));
+    }
+    if (off_plane <= 1e-4 * (hi - lo).norm()) flat.push_back(id);
+  }
+  if (flat.size() == cells_of.size()) flat.clear();
+  return flat;
+}
+
+vtkSmartPointer<vtkPolyData> drop_cells(vtkPolyData* in, const SurfaceConfig& config, const std::string& file) {
   auto out = vtkSmartPointer<vtkPolyData>::New();
   out->DeepCopy(in);
-  if (c.drop_cells_array.empty()) return out;
+  SurfaceConfig c = config;
+  if (c.drop_cells_array.empty()) {
+    // A model exported capped: its flat faces are the caps, dropped without being asked.
+    vtkDataArray* ids = c.uncap_flat_faces ? in->GetCellData()->GetArray(kModelFaceArray) : nullptr;
+    if (!ids) return out;
+    c.drop_cell_values = flat_faces(in, ids);
+    if (c.drop_cell_values.empty()) return out;
+    c.drop_cells_array = kModelFaceArray;
+    log::info("pulmo-surface: '{}' is a capped model: its flat faces {} {{{}}} are taken as caps and dropped "
+              "(input/uncap_flat_faces = false keeps them)",
+              file, kModelFaceArray, fmt::join(c.drop_cell_values, ", "));
+  }
   vtkDataArray* a = in->GetCellData()->GetArray(c.drop_cells_array.c_str());
   require_input(a != nullptr, fmt::format("surface '{}' has no cell array '{}' (input/drop_cells_array)", file,
                                           c.drop_cells_array));
@@ -484,16 +544,67 @@ TriMesh remesh_checked(const TriMesh& capped, const RemeshOptions& options, cons
   }
 }
 
+// A file that does not say its unit (an STL): the unit that makes its largest open end
+// (the trunk's inlet, the widest vessel of any segmentation) closest to 12.6 mm across,
+// the middle of the 4-40 mm of human great vessels, among those whose bounding box is
+// plausible. mm and cm differ tenfold, so the choice is unambiguous for openings between
+// 4 and 40 mm. A closed surface falls back to its bounding box (middle of the window).
+struct InferredUnit {
+  std::string unit, reason;
+};
+
+InferredUnit infer_length_unit(vtkPolyData* input, const std::string& file, const SurfaceConfig& c) {
+  TriMesh m = from_polydata(input, file);
+  require_input(!m.tris.empty(), fmt::format("surface '{}' has no triangles", file));
+  const MessageUnit file_units{1.0, "file units", file};
+  repair_surface(m, c.merge_tolerance_rel, c.keep_all_components, file_units);
+  double widest = 0;
+  try {
+    for (const Loop& loop : boundary_loops(m, "surface '" + file + "'"))
+      widest = std::max(widest, loop_geometry(m, loop).diameter);
+  } catch (const InputError&) {
+    widest = 0;  // touching open ends: the repair stage names them later, in metres
+  }
+  const double diag = bounding_box_size(m).norm();
+  const double target = widest > 0 ? 0.0126 : std::sqrt(c.size_min * c.size_max);
+  const double measure = widest > 0 ? widest : diag;
+  std::string best;
+  double best_miss = std::numeric_limits<double>::infinity();
+  for (const char* unit : {"mm", "cm", "m"}) {
+    const double f = metres_per(unit, "--length-unit");
+    if (c.check_size && (diag * f < c.size_min || diag * f > c.size_max)) continue;
+    const double miss = std::abs(std::log10(measure * f / target));
+    if (miss < best_miss) best_miss = miss, best = unit;
+  }
+  if (best.empty())
+    throw InputError(fmt::format("surface '{}' does not say its length unit, and it is {:.4g} units across: no "
+                                 "unit among mm, cm and m makes that {:.3g} to {:.3g} m; give --length-unit",
+                                 file, diag, c.size_min, c.size_max));
+  const double f = metres_per(best, "--length-unit");
+  const std::string reason =
+      widest > 0 ? fmt::format("its largest open end is then {:.3g} mm across", widest * f * 1e3)
+                 : fmt::format("it is closed, and is then {:.3g} m across", diag * f);
+  return {best, reason};
+}
+
 // Units first (every message after gives places in the user's unit), the dropped cells,
 // the triangles in metres.
 TriMesh read_in_metres(vtkPolyData* input, const std::string& file, const SurfaceConfig& c, MessageUnit& mu,
                        nlohmann::json& rep) {
-  const std::string unit = resolve_length_unit(c.length_unit_cli, input, file);
-  mu = MessageUnit{metres_per(unit, "--length-unit"), unit, file};
-  log::info("pulmo-surface: '{}' read with length unit {} ({})", file, unit,
-            c.length_unit_cli.empty() ? "the file's LengthUnit" : "--length-unit");
-  rep["length_unit_assumed"] = unit;
   auto poly = drop_cells(input, c, file);
+  std::string unit, source;
+  if (!c.length_unit_cli.empty() || length_unit_of(input)) {
+    unit = resolve_length_unit(c.length_unit_cli, input, file);
+    source = c.length_unit_cli.empty() ? "the file's LengthUnit" : "--length-unit";
+  } else {
+    const InferredUnit inferred = infer_length_unit(poly, file, c);
+    unit = inferred.unit;
+    source = "inferred: the file gives none and " + inferred.reason + "; give --length-unit to override";
+  }
+  mu = MessageUnit{metres_per(unit, "--length-unit"), unit, file};
+  log::info("pulmo-surface: '{}' read with length unit {} ({})", file, unit, source);
+  rep["length_unit_assumed"] = unit;
+  rep["length_unit_source"] = source;
   const bool array_sizing = c.remesh && c.sizing.kind == SizingKind::array;
   TriMesh m = from_polydata(poly, file, array_sizing ? c.sizing.array_name : "", mu.metres_per_unit);
   require_input(!m.tris.empty(), fmt::format("surface '{}' has no triangles", file));

@@ -34,6 +34,7 @@ struct SurfaceConfig {
   bool keep_all_components = false;
   std::string drop_cells_array;     // e.g. ModelFaceID: drop the cells with these values
   std::vector<int> drop_cell_values;
+  bool uncap_flat_faces = true;     // no drop_cells_array: drop ModelFaceID's flat faces
   int max_open_ends = 0;            // 0: no limit
   bool check_size = true;
   double size_min = 0.005, size_max = 1.0;  // plausible bounding-box diagonal [m]

@@ -58,6 +58,7 @@ class BadInput : public ::testing::Test {
   void SetUp() override {
     fs::create_directories(work);
     fs::remove(out());
+    fs::remove(work / "out.quality.json");
   }
   static std::string out() { return (work / "out.vtp").string(); }
   // Runs, then checks exit 1, one line "pulmo-surface: error: ..." holding `words`, and
@@ -99,7 +100,9 @@ TEST_F(BadInput, EmptyFile) {
 const std::string synthetic_y = std::string(PULMO_SOURCE_DIR) + "/tests/golden/inputs/synthetic-y-cm.vtp";
 
 TEST_F(BadInput, ClosedSurfaceWhereHolesAreExpected) {
-  expect_refused("-i " + synthetic_y + " --length-unit cm", {"synthetic-y-cm.vtp", "closed", "no open ends"});
+  // Its flat caps would be found and dropped (SurfaceReference.FlatFacesOfACappedModelAreItsCaps).
+  expect_refused("-i " + synthetic_y + " --length-unit cm --set input/uncap_flat_faces=false",
+                 {"synthetic-y-cm.vtp", "closed", "no open ends"});
 }
 
 TEST_F(BadInput, MoreHolesThanExpected) {
@@ -123,9 +126,10 @@ TEST_F(BadInput, MillimetresDeclaredAsMetres) {
   expect_refused("-i " + file("tube-mm.stl") + " --length-unit m", {"tube-mm.stl", "implausible", "42.43 m across"});
 }
 
-TEST_F(BadInput, NoLengthUnit) {
-  write_mesh(make_tube(5, 40, 24, 9), file("tube-nounit.stl"));
-  expect_refused("-i " + file("tube-nounit.stl"), {"--length-unit"});
+// No unit in the file, and none that makes it an artery's size (40 km in mm): refused.
+TEST_F(BadInput, NoLengthUnitFits) {
+  write_mesh(make_tube(5e6, 4e7, 24, 9), file("tube-nounit.stl"));
+  expect_refused("-i " + file("tube-nounit.stl"), {"tube-nounit.stl", "does not say its length unit", "--length-unit"});
 }
 
 TEST_F(BadInput, WrongNumberOfEnds) {

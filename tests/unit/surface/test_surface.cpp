@@ -15,6 +15,7 @@
 #include <vtkPointData.h>
 #include <vtkPolyData.h>
 
+#include "pipeline/errors.hpp"
 #include "pipeline/tags.hpp"
 #include "pipeline/units.hpp"
 #include "pipeline/vtk_io.hpp"
@@ -493,6 +494,47 @@ TEST(SurfaceClip, SyntheticYClippedCappedAndRemeshed) {
   EXPECT_NEAR(res.caps[2].diameter, 0.0161, 0.0015);
   const auto q = quality_report(res.mesh);
   EXPECT_GT(q["quality"]["min"].get<double>(), 0.4);
+}
+
+}  // namespace pulmo::surface::test
+
+namespace pulmo::surface::test {
+
+// A file without LengthUnit (an STL): the unit that makes the largest opening 4-40 mm
+// across. The same 20 mm tube written in mm, cm and m numbers comes out the same.
+TEST(SurfaceUnits, InferredFromTheLargestOpening) {
+  for (const auto& [unit, scale] : std::vector<std::pair<std::string, double>>{{"mm", 1.0}, {"cm", 0.1}, {"m", 1e-3}}) {
+    TriMesh tube = make_tube(10 * scale, 60 * scale, 32, 11);
+    const auto res = process_surface(with_unit(tube, ""), "tube", config_without_remeshing());
+    EXPECT_EQ(res.report["length_unit_assumed"], unit);
+    EXPECT_NE(res.report["length_unit_source"].get<std::string>().find("inferred"), std::string::npos);
+    EXPECT_NEAR(res.caps[0].diameter, 0.020, 0.001) << unit;
+  }
+  // A LengthUnit in the file, or --length-unit, is taken as it is.
+  TriMesh tube = make_tube(10, 60, 32, 11);
+  const auto given = process_surface(with_unit(tube, "mm"), "tube", config_without_remeshing());
+  EXPECT_EQ(given.report["length_unit_source"], "the file's LengthUnit");
+}
+
+// A model exported capped (the synthetic Y, in cm with ModelFaceID and no LengthUnit):
+// its three flat faces are the caps, found and dropped with no option, and the result is
+// that of naming them (tests/golden/surface/synthetic-y-cm).
+TEST(SurfaceReference, FlatFacesOfACappedModelAreItsCaps) {
+  auto named = config_with({{"remesh/enabled", "false"}, {"input/drop_cells_array", "ModelFaceID"},
+                            {"input/drop_cell_values", "3,4,5"}},
+                           "cm");
+  const auto full = read_surface(synthetic_y_vtp);
+  const auto expected = process_surface(full, synthetic_y_vtp, named);
+  const auto found = process_surface(full, synthetic_y_vtp, config_with({{"remesh/enabled", "false"}}));
+  EXPECT_EQ(found.report["length_unit_assumed"], "cm");
+  ASSERT_EQ(found.caps.size(), 3u);
+  EXPECT_EQ(found.mesh.tris.size(), expected.mesh.tris.size());
+  EXPECT_NEAR(enclosed_volume(found.mesh, {}), enclosed_volume(expected.mesh, {}), 1e-15);
+  for (size_t k = 0; k < 3; ++k) EXPECT_NEAR((found.caps[k].centroid - expected.caps[k].centroid).norm(), 0.0, 1e-12);
+  // Switched off, the closed model has no open end: refused as before.
+  EXPECT_THROW(process_surface(full, synthetic_y_vtp, config_with({{"remesh/enabled", "false"},
+                                                                    {"input/uncap_flat_faces", "false"}}, "cm")),
+               pulmo::InputError);
 }
 
 }  // namespace pulmo::surface::test
