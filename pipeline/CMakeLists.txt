@@ -8,7 +8,7 @@ add_custom_target(pulmo_version ALL
   COMMENT "Recording the git commit")
 
 pulmo_add_library(NAME pulmo_pipeline
-  SOURCES atomic_file.cpp gnuplot.cpp log.cpp params.cpp provenance.cpp schemas.cpp sha256.cpp
+  SOURCES atomic_file.cpp gnuplot.cpp log.cpp params.cpp provenance.cpp schemas.cpp sha256.cpp valve_events.cpp
           stage.cpp table.cpp vtk_io.cpp xdmf.cpp compare/compare.cpp ${version_cpp}
   LIBS MPI::MPI_CXX pulmo_hdf5 fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11 ${VTK_LIBRARIES})
 add_dependencies(pulmo_pipeline pulmo_version)
@@ -24,3 +24,8 @@ pulmo_add_library(NAME pulmo_valve_geometry
 add_executable(pulmo-compare compare/main.cpp)
 target_link_libraries(pulmo-compare PRIVATE pulmo_pipeline)
 pulmo_set_warnings(pulmo-compare)
+
+# The valve events of c(t) series in a CSV, for scripts (the detector pulmo-fsi uses).
+add_executable(pulmo-valve-events valve_events_main.cpp)
+target_link_libraries(pulmo-valve-events PRIVATE pulmo_pipeline)
+pulmo_set_warnings(pulmo-valve-events)

@@ -23,7 +23,10 @@ struct ValveLevelSet::Impl {
   ValveLevelSetOptions options;
   SurfaceCurvature curvature_fit;
   double c = 0;
-  double c_built = 0;
+  // The tree's topology is built at the openings k * rebuild_drift only (the bin of c), and
+  // refitted to c: the tree at a given c is then the same whatever c's history, so that a
+  // restart continues bit for bit (a rebuild at the c reached would not).
+  long built_bin = std::numeric_limits<long>::min();
   double area = 0;
 
   std::vector<Eigen::Vector3d> points;          // current vertex positions
@@ -55,7 +58,7 @@ struct ValveLevelSet::Impl {
 
   void build_edges();
   void build_trees();
-  void place_trees(bool rebuild);
+  void place_trees(bool rebuild, double c_topology);
   BvhHit closest(const Eigen::Vector3d& x, double limit, int hint_triangle) const;
   void move_to(double opening, bool rebuild_tree);
   Eigen::Vector3d sign_normal(int triangle, TriangleFeature feature) const;
@@ -110,9 +113,10 @@ void ValveLevelSet::Impl::move_to(double opening, bool rebuild_tree) {
     box_lo = box_lo.cwiseMin(p);
     box_hi = box_hi.cwiseMax(p);
   }
-  const bool rebuild = rebuild_tree || std::abs(c - c_built) > options.rebuild_drift;
-  place_trees(rebuild);
-  if (rebuild) c_built = c;
+  const double drift = options.rebuild_drift > 0 ? options.rebuild_drift : 1.0;
+  const long bin = static_cast<long>(std::floor(c / drift));
+  place_trees(rebuild_tree || bin != built_bin, static_cast<double>(bin) * drift);
+  built_bin = bin;
 }
 
 void ValveLevelSet::Impl::build_trees() {
@@ -137,26 +141,42 @@ void ValveLevelSet::Impl::build_trees() {
   }
 }
 
-void ValveLevelSet::Impl::place_trees(bool rebuild) {
+// On a rebuild, each leaflet's frame and tree topology come from the valve at c_topology
+// (the bin's opening), so they depend on the bin only; every update refits the boxes to
+// the current points in that frame.
+void ValveLevelSet::Impl::place_trees(bool rebuild, double c_topology) {
+  const bool has_g = surface.opening_field.size() == points.size();
+  std::vector<Eigen::Vector3d> at_bin;
+  if (rebuild || trees.front().tree.empty()) {
+    at_bin.resize(points.size());
+    for (size_t i = 0; i < points.size(); ++i)
+      at_bin[i] = has_g ? Eigen::Vector3d(surface.closed_points[i] +
+                                          c_topology * surface.opening_field[i])
+                        : surface.closed_points[i];
+  }
   for (LeafletTree& lt : trees) {
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int t : lt.triangles) mean += face_areas[t] * face_normals[t];
-    if (mean.norm() > 0) {
-      const Eigen::Vector3d n = mean.normalized();
-      const Eigen::Vector3d t1 = n.unitOrthogonal();
-      lt.rotation.row(0) = t1;
-      lt.rotation.row(1) = n.cross(t1);
-      lt.rotation.row(2) = n;
+    if (!at_bin.empty()) {
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();  // twice the area-weighted normal
+      for (int t : lt.triangles) {
+        const auto& tri = surface.triangles[t];
+        mean += (at_bin[tri[1]] - at_bin[tri[0]]).cross(at_bin[tri[2]] - at_bin[tri[0]]);
+      }
+      if (mean.norm() > 0) {
+        const Eigen::Vector3d n = mean.normalized();
+        const Eigen::Vector3d t1 = n.unitOrthogonal();
+        lt.rotation.row(0) = t1;
+        lt.rotation.row(1) = n.cross(t1);
+        lt.rotation.row(2) = n;
+      }
+      std::vector<Eigen::Vector3d> rotated_bin(at_bin.size());
+      for (size_t i = 0; i < at_bin.size(); ++i) rotated_bin[i] = lt.rotation * at_bin[i];
+      std::vector<std::array<int, 3>> local(lt.triangles.size());
+      for (size_t k = 0; k < local.size(); ++k) local[k] = surface.triangles[lt.triangles[k]];
+      lt.tree.build(rotated_bin, local);
     }
     lt.rotated.resize(points.size());
     for (size_t i = 0; i < points.size(); ++i) lt.rotated[i] = lt.rotation * points[i];
-    if (rebuild || lt.tree.empty()) {
-      std::vector<std::array<int, 3>> local(lt.triangles.size());
-      for (size_t k = 0; k < local.size(); ++k) local[k] = surface.triangles[lt.triangles[k]];
-      lt.tree.build(lt.rotated, local);
-    } else {
-      lt.tree.refit(lt.rotated);
-    }
+    lt.tree.refit(lt.rotated);
   }
 }
 

@@ -70,7 +70,7 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
         fu[a] = prev.velocity(f.nodes[a]);
         fidx[a] = f.nodes[a];
       }
-      kernels::assemble_neumann_face(fx, fu, bcs_.pressure(f.tag, t), bcs_.backflow_beta(), k.density, fs);
+      kernels::assemble_neumann_face(fx, fu, bcs_.pressure(f.tag, t), bcs_.face_treatment(f.tag), k.density, fs);
       PULMO_PETSC(MatSetValuesBlockedLocal(matrix_, 4, fidx, 4, fidx, fs.matrix.data(), ADD_VALUES));
       for (int a = 0; a < 4; ++a)
         for (int i = 0; i < 4; ++i) b[4 * f.nodes[a] + i] += fs.rhs[4 * a + i];
@@ -267,11 +267,12 @@ std::map<int, FluidSystem::BoundaryMeasures> FluidSystem::measure_boundaries(Vec
         bm.flow_rate += da * uq.dot(g.normal);
         bm.mean_pressure += da * pq;
         bm.area += da;
+        if (uq.dot(g.normal) < 0) bm.inflow_area += da;
       }
     }
   }
   std::vector<double> local, global;
-  for (const auto& [tag, bm] : m) local.insert(local.end(), {bm.flow_rate, bm.mean_pressure, bm.area});
+  for (const auto& [tag, bm] : m) local.insert(local.end(), {bm.flow_rate, bm.mean_pressure, bm.area, bm.inflow_area});
   global.resize(local.size());
   MPI_Allreduce(local.data(), global.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, dofs_.comm());
   size_t i = 0;
@@ -279,7 +280,8 @@ std::map<int, FluidSystem::BoundaryMeasures> FluidSystem::measure_boundaries(Vec
     bm.flow_rate = global[i];
     bm.mean_pressure = global[i + 1] / std::max(global[i + 2], 1e-300);
     bm.area = global[i + 2];
-    i += 3;
+    bm.inflow_area = global[i + 3];
+    i += 4;
   }
   return m;
 }

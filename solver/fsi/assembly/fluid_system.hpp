@@ -45,10 +45,11 @@ class FluidSystem {
   Mat matrix() const { return matrix_; }
   Vec rhs() const { return rhs_; }
 
-  // Per boundary tag: flow rate int u.n [m^3/s] (positive out of the domain) and mean
-  // pressure [Pa] of the solution `x` (ghosted). Collective.
+  // Per boundary tag: flow rate int u.n [m^3/s] (positive out of the domain), mean
+  // pressure [Pa], area and the part of it where the flow enters (u.n < 0) [m^2] of the
+  // solution `x` (ghosted). Collective.
   struct BoundaryMeasures {
-    double flow_rate = 0, mean_pressure = 0, area = 0;
+    double flow_rate = 0, mean_pressure = 0, area = 0, inflow_area = 0;
   };
   std::map<int, BoundaryMeasures> measure_boundaries(Vec x) const;
 

@@ -7,6 +7,7 @@
 #include <Eigen/SparseCholesky>
 #include <fmt/format.h>
 
+#include "pipeline/tags.hpp"
 #include "solver/fsi/kernels/q1_hex.hpp"
 
 namespace pulmo::fsi::bc {
@@ -23,7 +24,12 @@ void declare_parameters(Parameters& prm) {
       .text("boundary conditions/velocity", "",
             "velocity boundaries 'name: ux, uy, uz; ...', expressions of x, y, z, t [m/s]")
       .real("boundary conditions/backflow beta", 1.0, "",
-            "backflow stabilisation coefficient beta on pressure boundaries (thesis 2.5.1)", 0.0, 10.0);
+            "backflow stabilisation coefficient beta on pressure boundaries (thesis 2.5.1)", 0.0, 10.0)
+      .selection("boundary conditions/inlet treatment", "backflow", {"backflow", "tangential", "total pressure", "none"},
+                 "flow entering through a pressure inlet (the boundary named inlet, else tag 2): the thesis's "
+                 "backflow term beta rho (u.n)_- u on the whole velocity (a loss of about beta rho u_n^2), on its "
+                 "tangential part only, the inlet pressure taken as a total pressure p + rho |u|^2 / 2, or nothing "
+                 "(solver/fsi/README.md 'Pressure inlets')");
 }
 
 namespace {
@@ -145,6 +151,7 @@ std::map<GlobalIndex, double> developed_profile(const mesh::HexMesh& mesh, int t
 BoundaryConditions::BoundaryConditions(const Parameters& prm, const mesh::HexMesh& mesh, const Table* bc_table,
                                        double t0, double t_end) {
   beta_ = prm.get_real("boundary conditions/backflow beta");
+  inlet_treatment_ = prm.get_text("boundary conditions/inlet treatment");
   auto add = [&](const std::string& name, Kind kind, const std::string& where) -> Boundary& {
     const int tag = mesh.tag_of(name, where);
     require_input(!index_.count(tag), fmt::format("{}: boundary '{}' (tag {}) has two conditions", where,
@@ -198,6 +205,9 @@ BoundaryConditions::BoundaryConditions(const Parameters& prm, const mesh::HexMes
   for (const auto& f : mesh.faces)
     if (boundary(f.tag).kind == Kind::wall)
       for (auto n : f.nodes) dirichlet_[n] = f.tag;
+  // The inlet whose treatment 'inlet treatment' sets: named "inlet", else tag 2.
+  for (const auto& b : boundaries_)
+    if (b.name == "inlet" || (b.tag == tag_inlet && inlet_tag_ < 0)) inlet_tag_ = b.tag;
 }
 
 const Boundary& BoundaryConditions::boundary(int tag) const {
@@ -224,6 +234,13 @@ Vec3 BoundaryConditions::dirichlet_velocity(GlobalIndex input_node, const Vec3& 
       break;
   }
   throw InternalError("pulmo-fsi: a pressure boundary has no Dirichlet velocity");
+}
+
+kernels::FaceTreatment BoundaryConditions::face_treatment(int tag) const {
+  if (tag != inlet_tag_ || inlet_treatment_ == "backflow") return {beta_, false, false};
+  if (inlet_treatment_ == "tangential") return {beta_, true, false};
+  if (inlet_treatment_ == "total pressure") return {0.0, false, true};
+  return {0.0, false, false};  // none
 }
 
 }  // namespace pulmo::fsi::bc

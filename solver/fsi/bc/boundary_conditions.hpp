@@ -18,6 +18,7 @@
 #include "pipeline/params.hpp"
 #include "pipeline/table.hpp"
 #include "solver/fsi/bc/time_signal.hpp"
+#include "solver/fsi/kernels/vms_element.hpp"
 #include "solver/fsi/mesh/hex_mesh.hpp"
 
 namespace pulmo::fsi::bc {
@@ -54,12 +55,18 @@ class BoundaryConditions {
   const std::map<GlobalIndex, int>& dirichlet_nodes() const { return dirichlet_; }
   Vec3 dirichlet_velocity(GlobalIndex input_node, const Vec3& x, double t) const;
   double backflow_beta() const { return beta_; }
+  // What the pressure boundary `tag` adds for the flow entering through it: the inlet (the
+  // boundary named "inlet", else tag 2) gets 'boundary conditions/inlet treatment', every
+  // other one the thesis's backflow stabilisation with 'backflow beta'.
+  kernels::FaceTreatment face_treatment(int tag) const;
 
  private:
   std::vector<Boundary> boundaries_;
   std::map<int, size_t> index_;
   std::map<GlobalIndex, int> dirichlet_;
   double beta_ = 1;
+  std::string inlet_treatment_ = "backflow";
+  int inlet_tag_ = -1;
 };
 
 // The fully developed profile of a face: -Lap_s w = 1 on the tagged quads, w = 0 on

@@ -1,5 +1,7 @@
 #include "solver/fsi/io/run_output.hpp"
 
+#include <cmath>
+#include <filesystem>
 #include <iomanip>
 
 #include <fmt/format.h>
@@ -75,13 +77,36 @@ void RunOutput::write_valves(long index, const std::vector<std::string>& valve_f
   }
 }
 
+Table RunOutput::continue_monitor(const std::string& previous_folder, double t_restart) {
+  const std::string file = previous_folder + "/monitor.csv";
+  if (!std::filesystem::exists(file)) return {};
+  const Table all = read_csv(file, true);
+  Table kept(all.columns());
+  const auto& t = all.column("t");
+  for (size_t r = 0; r < t.size(); ++r) {
+    if (t[r] > t_restart + 1e-12 * std::max(1.0, std::abs(t_restart))) continue;
+    std::vector<double> row;
+    for (const auto& c : all.columns()) row.push_back(all.column(c)[r]);
+    kept.add_row(row);
+  }
+  kept_monitor_ = kept;
+  return kept;
+}
+
 void RunOutput::monitor_row(const std::vector<std::string>& columns, const std::vector<double>& values) {
   if (rank_ != 0) return;
   if (!monitor_) {
     monitor_ = std::make_unique<std::ofstream>(folder_ + "/monitor.csv", std::ios::trunc);
     if (!*monitor_) throw InputError(fmt::format("cannot write '{}/monitor.csv'", folder_));
     for (size_t i = 0; i < columns.size(); ++i) *monitor_ << (i ? "," : "") << columns[i];
-    *monitor_ << "\n";
+    *monitor_ << "\n" << std::setprecision(17);
+    // The earlier run's rows, column by column (NaN for a column it did not have).
+    for (size_t r = 0; r < kept_monitor_.rows(); ++r) {
+      for (size_t i = 0; i < columns.size(); ++i)
+        *monitor_ << (i ? "," : "")
+                  << (kept_monitor_.has(columns[i]) ? kept_monitor_.column(columns[i])[r] : std::nan(""));
+      *monitor_ << "\n";
+    }
   }
   *monitor_ << std::setprecision(17);
   for (size_t i = 0; i < values.size(); ++i) *monitor_ << (i ? "," : "") << values[i];

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <petscvec.h>
 
+#include "pipeline/table.hpp"
 #include "pipeline/xdmf.hpp"
 #include "solver/fsi/mesh/partition.hpp"
 
@@ -25,8 +26,12 @@ class RunOutput {
                     const std::vector<double>& delta);
   // Rank 0: the valve surfaces (input .vtp files) at opening c.
   void write_valves(long index, const std::vector<std::string>& valve_files, double c, bool present) const;
-  // Rank 0: monitor.csv, header on first call (append = continue an existing file).
+  // Rank 0: monitor.csv, header on first call, then the rows kept by continue_monitor.
   void monitor_row(const std::vector<std::string>& columns, const std::vector<double>& values);
+  // A restart: the earlier run's monitor.csv rows up to t_restart (its steps before the
+  // checkpoint) start this run's monitor.csv, so that it, and the valve events found in it,
+  // cover the whole run. Returns them (empty when the earlier run has none). Every rank.
+  Table continue_monitor(const std::string& previous_folder, double t_restart);
   void write_summary(const nlohmann::json& summary) const;  // rank 0, atomic
 
  private:
@@ -35,6 +40,7 @@ class RunOutput {
   const mesh::LocalMesh& mesh_;
   std::unique_ptr<XdmfWriter> xdmf_;
   std::unique_ptr<std::ofstream> monitor_;
+  Table kept_monitor_;
   int rank_ = 0;
 };
 

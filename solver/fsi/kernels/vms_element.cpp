@@ -209,7 +209,7 @@ std::array<double, element_dofs> valve_velocity_rhs(const std::array<Vec3, nodes
 
 void assemble_neumann_face(const std::array<Vec3, nodes_per_quad>& x,
                            const std::array<Vec3, nodes_per_quad>& u_prev, double pressure,
-                           double backflow_beta, double density, FaceSystem& out) {
+                           const FaceTreatment& treatment, double density, FaceSystem& out) {
   out.matrix.fill(0.0);
   out.rhs.fill(0.0);
   constexpr int nd = face_dofs;
@@ -219,12 +219,26 @@ void assemble_neumann_face(const std::array<Vec3, nodes_per_quad>& x,
     Vec3 w = Vec3::Zero();
     for (int b = 0; b < 4; ++b) w += geo.n[b] * u_prev[b];
     const double wn = w.dot(geo.normal);
-    const double backflow = backflow_beta * density * (wn < 0 ? -wn : 0.0);
+    const double backflow = treatment.backflow_beta * density * (wn < 0 ? -wn : 0.0);
     for (int a = 0; a < 4; ++a) {
       for (int i = 0; i < 3; ++i) out.rhs[4 * a + i] += -da * pressure * geo.normal[i] * geo.n[a];
-      if (backflow == 0) continue;
-      for (int b = 0; b < 4; ++b)
-        for (int i = 0; i < 3; ++i) out.matrix[(4 * a + i) * nd + 4 * b + i] += da * backflow * geo.n[a] * geo.n[b];
+      for (int b = 0; b < 4; ++b) {
+        const double nab = da * geo.n[a] * geo.n[b];
+        for (int i = 0; i < 3; ++i) {
+          if (backflow != 0) {
+            if (!treatment.tangential_only) {
+              out.matrix[(4 * a + i) * nd + 4 * b + i] += da * backflow * geo.n[a] * geo.n[b];
+            } else {
+              for (int j = 0; j < 3; ++j)
+                out.matrix[(4 * a + i) * nd + 4 * b + j] +=
+                    nab * backflow * ((i == j ? 1.0 : 0.0) - geo.normal[i] * geo.normal[j]);
+            }
+          }
+          // Total pressure: -(p - rho w.u / 2) n.v on the rhs side, i.e. -rho/2 (w.u)(n.v) here.
+          if (treatment.total_pressure)
+            for (int j = 0; j < 3; ++j) out.matrix[(4 * a + i) * nd + 4 * b + j] += -0.5 * density * nab * geo.normal[i] * w[j];
+        }
+      }
     }
   }
 }

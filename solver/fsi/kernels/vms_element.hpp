@@ -64,9 +64,22 @@ std::array<double, element_dofs> valve_velocity_rhs(const std::array<Vec3, nodes
 // tau_M at one point (exposed for tests).
 double tau_m(const FluidCoefficients& k, const Vec3& w, const Mat3& metric, double sigma);
 
+// What a Neumann face adds for the flow that enters through it (w = u^{n-1}, n outward):
+//   backflow_beta > 0: backflow stabilisation beta rho (w.n)_- u.v (thesis 2.5.1), of the
+//                      whole velocity, or with `tangential_only` of its tangential part
+//                      (u - (u.n) n).v, which leaves a normal inflow free;
+//   total_pressure:    p is the total pressure p + rho |u|^2 / 2 (a chamber's pressure at
+//                      an inlet): traction -(p - rho (w.u) / 2) n, which cancels the kinetic
+//                      energy the convective term carries in through the face.
+struct FaceTreatment {
+  double backflow_beta = 0;
+  bool tangential_only = false;
+  bool total_pressure = false;
+};
+
 // Boundary face terms on a Neumann face (outward unit normal): traction sigma n = -p n
-// (rhs -p n.v) and backflow stabilisation beta rho (w.n)_- u.v. 16 x 16 node-major block
-// of the 4 face nodes, 4 dofs each.
+// (rhs -p n.v) and the face's treatment of inflow. 16 x 16 node-major block of the 4 face
+// nodes, 4 dofs each.
 constexpr int face_dofs = nodes_per_quad * dofs_per_node;
 struct FaceSystem {
   std::array<double, face_dofs * face_dofs> matrix;
@@ -74,7 +87,7 @@ struct FaceSystem {
 };
 void assemble_neumann_face(const std::array<Vec3, nodes_per_quad>& x,
                            const std::array<Vec3, nodes_per_quad>& u_prev, double pressure,
-                           double backflow_beta, double density, FaceSystem& out);
+                           const FaceTreatment& treatment, double density, FaceSystem& out);
 
 // Scalar Q1 mass matrix of one hexahedron (tests: it sums to the volume).
 std::array<double, 64> hex_mass_matrix(const std::array<Vec3, nodes_per_hex>& x);

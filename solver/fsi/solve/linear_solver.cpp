@@ -50,8 +50,11 @@ void declare_parameters(Parameters& prm) {
       .boolean("linear solver/direct matrix insertion", true,
                "add element matrices straight into PETSc's CSR arrays at positions found once (the pattern is "
                "fixed); false: MatSetValuesBlockedLocal for every cell (same values, slower)")
-      .boolean("linear solver/fail on no convergence", false,
-               "stop with exit 3 when GMRES reaches the iteration limit (otherwise a warning)");
+      .boolean("linear solver/fail on no convergence", true,
+               "a step whose solve stops short is solved again once with a rebuilt preconditioner; if that stops "
+               "short too, true: stop with exit 3, the last good state checkpointed and the likely cause named; "
+               "false: accept the step with a warning (counted in summary.json unconverged_steps, monitor.csv "
+               "converged = 0)");
 }
 
 namespace {

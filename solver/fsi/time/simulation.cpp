@@ -9,6 +9,7 @@
 #include "pipeline/tags.hpp"
 #include "solver/fsi/fsi_parameters.hpp"
 #include "solver/fsi/petsc_check.hpp"
+#include "pipeline/valve_events.hpp"
 
 namespace pulmo::fsi::time {
 namespace {
@@ -103,6 +104,27 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
                                                     prm.get_bool("linear solver/direct matrix insertion"));
   solver_ = std::make_unique<solve::LinearSolver>(*dofs_, prm);
   output_ = std::make_unique<io::RunOutput>(comm, in.output_folder, local_);
+  start_valve_series(in.restart_folder);
+}
+
+void Simulation::start_valve_series(const std::string& restart_folder) {
+  // The valve events come from the whole c(t) of the run, a restarted one's earlier steps
+  // included (its monitor.csv rows up to the checkpoint), and the state it started from.
+  const double c0 = motion_->mode() == riis::ValveMotion::Mode::full_fsi ? prm_.get_real("valve/initial opening")
+                    : motion_->mode() == riis::ValveMotion::Mode::none  ? 0.0
+                                                                         : motion_->prescribed(t0_);
+  series_ = {{t0_}, {c0}, {0.0}};
+  if (restart_folder.empty()) return;
+  const Table kept = output_->continue_monitor(restart_folder, t_);
+  if (kept.rows() == 0 || !kept.has("c")) return;
+  const auto& t = kept.column("t");
+  for (size_t r = 0; r < kept.rows(); ++r) {
+    if (!(t[r] > series_.t.back())) continue;
+    series_.t.push_back(t[r]);
+    series_.c.push_back(kept.column("c")[r]);
+    series_.jump.push_back(kept.has("dp_in_out") && std::isfinite(kept.column("dp_in_out")[r]) ? kept.column("dp_in_out")[r]
+                                                                                                : 0.0);
+  }
 }
 
 Simulation::~Simulation() {
@@ -391,7 +413,9 @@ std::vector<std::string> Simulation::monitor_columns(const RunSettings& run) con
   for (const auto& b : bcs_->boundaries()) columns.push_back("Q_" + b.name);
   for (const auto& b : bcs_->boundaries()) columns.push_back("p_" + b.name);
   columns.push_back("u_max");
-  for (const char* c : {"krylov_its", "step_s", "assembly_s", "level_set_s", "pc_setup_s", "solve_s", "output_s"})
+  columns.push_back("dp_in_out");
+  for (const char* c : {"krylov_its", "converged", "step_s", "assembly_s", "level_set_s", "pc_setup_s", "solve_s",
+                        "output_s"})
     columns.push_back(c);
   if (run.full_fsi)
     for (const char* c : {"ode_fluid", "ode_elastic", "ode_mass", "ode_rhs", "ode_dF_dv", "x1_its"}) columns.push_back(c);
@@ -416,20 +440,6 @@ void Simulation::advance_valve(const RunSettings& run, const riis::ValveState& b
   last_forcing_ = motion_->last_forcing();
 }
 
-void Simulation::record_valve_events(const riis::ValveState& before, double t_prev, double t, RunTotals& totals) const {
-  // Valve events: c leaves a bound, reaches the other.
-  if (band_->empty()) return;
-  auto& events = totals.events;
-  if (before.c <= 0 && valve_.c > 0)
-    events.push_back({{"kind", "opening"}, {"start", t_prev}, {"jump_at_start_Pa", totals.last_jump}});
-  if (before.c >= 1 && valve_.c < 1)
-    events.push_back({{"kind", "closing"}, {"start", t_prev}, {"jump_at_start_Pa", totals.last_jump}});
-  if (!events.empty() && !events.back().contains("end")) {
-    const bool opening = events.back()["kind"] == "opening";
-    if ((opening && valve_.c >= 1) || (!opening && valve_.c <= 0)) events.back()["end"] = t;
-  }
-}
-
 solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long n, double t,
                                                    const riis::ValveState& before, riis::ValveIntegrals& integrals,
                                                    StepTimes& st, RunTotals& totals) {
@@ -441,6 +451,7 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
   auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, preconditioner_due(n, totals.last_its));
   st.setup = r.setup_s;
   st.solve = r.solve_s;
+  if (!r.converged) r = retry_solve(n, t, r, st, totals);
   if (run.implicit && accepted(run, r)) {
     const double t_ode = MPI_Wtime(), assembly_before = st.assembly;
     const auto r1 = couple_valve_velocity(before.dc_dt, integrals, st.assembly);
@@ -466,26 +477,68 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
   return r;
 }
 
+// A solve that stopped short is tried once more from x^n with a freshly built
+// preconditioner (a stale one is the common cause); the step's times include both.
+solve::LinearSolver::Result Simulation::retry_solve(long n, double t, const solve::LinearSolver::Result& first,
+                                                    StepTimes& st, RunTotals& totals) {
+  log::warning("step {} (t = {:.6g} s): GMRES did not converge ({} after {} iterations); rebuilding the "
+               "preconditioner and solving again from the previous step's solution",
+               n, t, first.reason, first.iterations);
+  PULMO_PETSC(VecCopy(x_prev_, x_));
+  auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, true);
+  st.setup += r.setup_s;
+  st.solve += r.solve_s;
+  r.iterations += first.iterations;
+  ++totals.retried_steps;
+  return r;
+}
+
 bool Simulation::accepted(const RunSettings& run, const solve::LinearSolver::Result& r) {
-  // A step stopped at the iteration limit is accepted with a warning unless 'fail on no
-  // convergence' says otherwise: the valve couples on every accepted step.
+  // With 'fail on no convergence' = false a step stopped at the iteration limit is accepted
+  // (a warning, counted in summary.json's unconverged_steps): the valve couples on every
+  // accepted step.
   return r.converged || (!run.fail_on_its && r.reason == "DIVERGED_ITS");
 }
 
+std::string Simulation::likely_divergence_cause() const {
+  // Inflow through a traction boundary with nothing against the kinetic energy it brings in
+  // (thesis 2.5.1, model-notes 5): the formulation itself, not the solver, goes unstable.
+  std::string cause;
+  for (const auto& [tag, m] : last_measures_) {
+    if (!bcs_->is_neumann(tag) || m.area <= 0 || m.inflow_area <= 0.05 * m.area) continue;
+    const auto ft = bcs_->face_treatment(tag);
+    if (ft.total_pressure || (ft.backflow_beta > 0 && !ft.tangential_only)) continue;
+    cause += fmt::format("{}inflow through the traction boundary '{}' ({:.0f} % of its area) with {}",
+                         cause.empty() ? "" : "; ", bcs_->boundary(tag).name, 100 * m.inflow_area / m.area,
+                         ft.tangential_only ? "only its tangential velocity stabilised"
+                                            : "no backflow stabilisation ('boundary conditions/backflow beta' = 0)");
+  }
+  if (!cause.empty())
+    return "likely cause: " + cause +
+           "; set 'boundary conditions/inlet treatment' = total pressure for an inlet, or a backflow beta > 0";
+  return "likely causes: a time step too large for the flow, or a mesh or valve the solver cannot resolve; the "
+         "monitor's krylov_its column shows when the solves began to slow";
+}
+
 void Simulation::check_convergence(const RunSettings& run, const solve::LinearSolver::Result& r, long n, double t,
-                                   double t_prev, const riis::ValveState& before) {
+                                   double t_prev, const riis::ValveState& before, RunTotals& totals) {
   if (r.converged) return;
   if (!accepted(run, r)) {
     save_last_good_state(n, t_prev, before);
-    throw NumericalError(fmt::format("step {} (t = {:.6g} s): GMRES did not converge ({} after {} iterations); "
-                                     "the last good state (step {}) is in {}/checkpoint",
-                                     n, t, r.reason, r.iterations, n - 1, output_->folder()));
+    throw NumericalError(fmt::format("step {} (t = {:.6g} s): GMRES did not converge ({} after {} iterations, the "
+                                     "preconditioner rebuilt and the solve retried); the last good state (step {}) is "
+                                     "in {}/checkpoint; {}",
+                                     n, t, r.reason, r.iterations, n - 1, output_->folder(), likely_divergence_cause()));
   }
-  log::warning("step {} (t = {:.6g} s): GMRES stopped at its iteration limit ({} iterations)", n, t, r.iterations);
+  ++totals.unconverged_steps;
+  log::warning("step {} (t = {:.6g} s): GMRES stopped at its iteration limit ({} iterations) and the step is accepted "
+               "('linear solver/fail on no convergence' = false; {} such steps so far)",
+               n, t, r.iterations, totals.unconverged_steps);
 }
 
-std::map<int, assembly::FluidSystem::BoundaryMeasures> Simulation::measure_boundaries(RunTotals& totals) const {
+std::map<int, assembly::FluidSystem::BoundaryMeasures> Simulation::measure_boundaries(RunTotals& totals) {
   const auto measures = system_->measure_boundaries(x_);
+  last_measures_ = measures;
   if (upstream_tag_ >= 0) {
     double down = 0, area = 0;
     for (const auto& [tag, m] : measures)
@@ -497,7 +550,9 @@ std::map<int, assembly::FluidSystem::BoundaryMeasures> Simulation::measure_bound
   }
   for (const auto& b : bcs_->boundaries())
     totals.last_boundaries[b.name] = {{"flow_rate", measures.at(b.tag).flow_rate},
-                                      {"mean_pressure", measures.at(b.tag).mean_pressure}};
+                                      {"mean_pressure", measures.at(b.tag).mean_pressure},
+                                      {"inflow_area_fraction", measures.at(b.tag).inflow_area /
+                                                                   std::max(measures.at(b.tag).area, 1e-300)}};
   return measures;
 }
 
@@ -512,14 +567,16 @@ void Simulation::write_step_outputs(const RunSettings& run, long n, double t) {
 }
 
 void Simulation::write_monitor_row(const RunSettings& run, const std::vector<std::string>& columns, double t,
-                                   const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures, int iterations,
-                                   const StepTimes& st, const riis::ValveIntegrals& integrals) {
+                                   const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures,
+                                   const solve::LinearSolver::Result& r, const StepTimes& st,
+                                   const riis::ValveIntegrals& integrals) {
   std::vector<double> row = {t, valve_.c, valve_.dc_dt};
   for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).flow_rate);
   for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).mean_pressure);
   row.push_back(max_velocity_);
-  row.insert(row.end(), {static_cast<double>(iterations), st.total, st.assembly, st.level_set, st.setup, st.solve,
-                         st.output});
+  row.push_back(series_.jump.back());
+  row.insert(row.end(), {static_cast<double>(r.iterations), r.converged ? 1.0 : 0.0, st.total, st.assembly,
+                         st.level_set, st.setup, st.solve, st.output});
   if (run.full_fsi)
     row.insert(row.end(), {integrals.fluid, prm_.get_real("valve/elasticity") * integrals.elastic, integrals.mass,
                            last_forcing_, last_fluid_per_velocity_, static_cast<double>(last_x1_iterations_)});  // ode_elastic = gamma E [N] (pipeline/README.md)
@@ -547,7 +604,6 @@ void Simulation::run_step(const RunSettings& run, const std::vector<std::string>
   riis::ValveIntegrals integrals;
   const riis::ValveState before = valve_;
   advance_valve(run, before, t_prev, integrals, totals);
-  record_valve_events(before, t_prev, t, totals);
   // Step 3: move the surface, update the level set.
   double t1 = MPI_Wtime();
   if (band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c),
@@ -560,28 +616,24 @@ void Simulation::run_step(const RunSettings& run, const std::vector<std::string>
   t_ = t;
   // Step 5: checks (collective), monitor, outputs.
   check_solution(n, t, before);
-  check_convergence(run, r, n, t, t_prev, before);
+  check_convergence(run, r, n, t, t_prev, before, totals);
   t1 = MPI_Wtime();
   const auto measures = measure_boundaries(totals);
+  series_.t.push_back(t);
+  series_.c.push_back(valve_.c);
+  series_.jump.push_back(totals.last_jump);
   write_step_outputs(run, n, t);
   st.output = MPI_Wtime() - t1;
   st.total = MPI_Wtime() - step_start;
-  write_monitor_row(run, columns, t, measures, r.iterations, st, integrals);
+  write_monitor_row(run, columns, t, measures, r, st, integrals);
   totals.add(st, r.iterations);
 }
 
-nlohmann::json Simulation::summary_json(const RunSettings& run, RunTotals& totals, double wall) const {
-  // Valve events as pipeline/README.md (summary.json) states them.
-  for (auto& e : totals.events) {
-    const bool complete = e.contains("end");
-    e["complete"] = complete;
-    if (complete) {
-      e["duration"] = e["end"].get<double>() - e["start"].get<double>();
-    } else {
-      e["end"] = nullptr;
-      e["duration"] = nullptr;
-    }
-  }
+nlohmann::json Simulation::summary_json(const RunSettings& run, const RunTotals& totals, double wall) const {
+  // Valve events (pipeline/README.md, summary.json) from the whole c(t), by the tested detector.
+  const nlohmann::json events = band_->empty() ? nlohmann::json::array()
+                                               : valve_events_json(detect_valve_events(
+                                                     series_.t, series_.c, series_.jump, 1e-6, "pulmo-fsi's c(t)"));
   MatInfo matrix_info;
   PULMO_PETSC(MatGetInfo(system_->matrix(), MAT_GLOBAL_SUM, &matrix_info));
   const double per = totals.steps_done > 0 ? 1.0 / totals.steps_done : 0.0;
@@ -595,10 +647,12 @@ nlohmann::json Simulation::summary_json(const RunSettings& run, RunTotals& total
                             {"cells", mesh_.n_cells()},
                             {"nodes", mesh_.n_nodes()},
                             {"unknowns", 4 * mesh_.n_nodes()},
-                            {"valve_events", totals.events},
+                            {"valve_events", events},
                             {"boundaries", totals.last_boundaries},
                             {"krylov_its_mean", static_cast<double>(totals.iterations_sum) * per},
                             {"krylov_its_max", totals.iterations_max},
+                            {"unconverged_steps", totals.unconverged_steps},
+                            {"retried_steps", totals.retried_steps},
                             {"level_set_updates", totals.level_set_updates},
                             {"preconditioner_builds", totals.pc_builds},
                             {"matrix_nonzeros", static_cast<double>(matrix_info.nz_used)},

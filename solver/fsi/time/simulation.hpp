@@ -83,9 +83,10 @@ class Simulation {
   struct RunTotals {
     StepTimes time;
     long iterations_sum = 0, steps_done = 0, level_set_updates = 0, pc_builds = 0;
+    long unconverged_steps = 0;  // accepted at the iteration limit ('fail on no convergence' = false)
+    long retried_steps = 0;      // solves repeated with a rebuilt preconditioner
     int last_its = 0, iterations_max = 0;
     double valve_ode_s = 0;  // Full FSI: time in the ODE integrals, summed over the steps
-    nlohmann::json events = nlohmann::json::array();
     double last_jump = 0;  // inlet minus area-weighted outlet pressure after the last step [Pa]
     nlohmann::json last_boundaries = nlohmann::json::object();
     void add(const StepTimes& st, int iterations);
@@ -97,21 +98,25 @@ class Simulation {
   // c^{n-1} + dt c'^{n-1}.
   void advance_valve(const RunSettings& run, const riis::ValveState& before, double t_prev,
                      riis::ValveIntegrals& integrals, RunTotals& totals);
-  void record_valve_events(const riis::ValveState& before, double t_prev, double t, RunTotals& totals) const;
   // Step 4: assemble and solve (with the valve-velocity solve of the implicit coupling).
   solve::LinearSolver::Result solve_fluid(const RunSettings& run, long n, double t, const riis::ValveState& before,
                                           riis::ValveIntegrals& integrals, StepTimes& st, RunTotals& totals);
+  solve::LinearSolver::Result retry_solve(long n, double t, const solve::LinearSolver::Result& first, StepTimes& st,
+                                          RunTotals& totals);
   static bool accepted(const RunSettings& run, const solve::LinearSolver::Result& r);
-  // A solve that stopped short: accepted with a warning, or the run stops (exit 3) with the
-  // last good state checkpointed.
+  // A solve that stopped short even after the retry: the run stops (exit 3) with the last
+  // good state checkpointed and the likely cause named, or (fail on no convergence =
+  // false) the step is accepted with a warning and counted.
   void check_convergence(const RunSettings& run, const solve::LinearSolver::Result& r, long n, double t,
-                         double t_prev, const riis::ValveState& before);
-  std::map<int, assembly::FluidSystem::BoundaryMeasures> measure_boundaries(RunTotals& totals) const;
+                         double t_prev, const riis::ValveState& before, RunTotals& totals);
+  std::string likely_divergence_cause() const;
+  std::map<int, assembly::FluidSystem::BoundaryMeasures> measure_boundaries(RunTotals& totals);
   void write_step_outputs(const RunSettings& run, long n, double t);
   void write_monitor_row(const RunSettings& run, const std::vector<std::string>& columns, double t,
-                         const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures, int iterations, const StepTimes& st,
-                         const riis::ValveIntegrals& integrals);
-  nlohmann::json summary_json(const RunSettings& run, RunTotals& totals, double wall) const;
+                         const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures,
+                         const solve::LinearSolver::Result& r, const StepTimes& st, const riis::ValveIntegrals& integrals);
+  nlohmann::json summary_json(const RunSettings& run, const RunTotals& totals, double wall) const;
+  void start_valve_series(const std::string& restart_folder);
   void check_solution(long step, double t, const riis::ValveState& before);
   // Writes x^{n-1} and the valve of step n-1 (`before`) to OUTPUT/checkpoint after step n
   // failed, so that --restart resumes from the last good step.
@@ -145,6 +150,11 @@ class Simulation {
   int last_x1_iterations_ = 0;
   bool have_older_ = false;    // false on a run's first step and after a checkpoint
   riis::ValveState valve_;
+  std::map<int, assembly::FluidSystem::BoundaryMeasures> last_measures_;  // of the last accepted step
+  // c(t) and the inlet-outlet pressure difference of every step (and the start), for the events.
+  struct ValveSeries {
+    std::vector<double> t, c, jump;
+  } series_;
   mutable std::vector<ValvePoint> valve_points_;
   mutable long valve_points_version_ = -1;
   double t0_ = 0, dt_ = 0, t_ = 0, max_velocity_ = 0;

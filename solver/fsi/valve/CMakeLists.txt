@@ -2,7 +2,7 @@
 # unit-tested on its own (tests/unit/fsi-valve). The valve's geometry (level set, delta,
 # curvature) is pipeline/valve, shared with pulmo-post.
 pulmo_add_library(NAME pulmo_fsi_valve
-  SOURCES valve_dynamics.cpp valve_events.cpp
+  SOURCES valve_dynamics.cpp
   LIBS pulmo_pipeline pulmo_valve_geometry Eigen3::Eigen ${VTK_LIBRARIES})
 
 # The calibration proxy's helper: the ODE coefficients of a valve as functions of

@@ -110,19 +110,19 @@ TEST(FsiKernels, NeumannFaceTractionIsMinusPressureTimesOutwardNormal) {
   std::array<Vec3, 4> u;
   u.fill(Vec3::Zero());
   FaceSystem fs;
-  assemble_neumann_face(x, u, 100.0, 1.0, 1000.0, fs);
+  assemble_neumann_face(x, u, 100.0, {1.0}, 1000.0, fs);
   double fz = 0;
   for (int a = 0; a < 4; ++a) fz += fs.rhs[4 * a + 2];
   EXPECT_NEAR(fz, -100.0 * 0.02 * 0.01, 1e-12);
   // Backflow (u.n < 0) adds beta rho |u.n| to the velocity block; outflow adds nothing.
   for (auto& v : u) v = Vec3(0, 0, -0.5);
-  assemble_neumann_face(x, u, 0.0, 1.0, 1000.0, fs);
+  assemble_neumann_face(x, u, 0.0, {1.0}, 1000.0, fs);
   double sum = 0;
   for (int a = 0; a < 4; ++a)
     for (int b = 0; b < 4; ++b) sum += fs.matrix[(4 * a) * face_dofs + 4 * b];
   EXPECT_NEAR(sum, 1000.0 * 0.5 * 0.02 * 0.01, 1e-12);
   for (auto& v : u) v = Vec3(0, 0, 0.5);
-  assemble_neumann_face(x, u, 0.0, 1.0, 1000.0, fs);
+  assemble_neumann_face(x, u, 0.0, {1.0}, 1000.0, fs);
   sum = 0;
   for (double v : fs.matrix) sum += std::abs(v);
   EXPECT_EQ(sum, 0.0);

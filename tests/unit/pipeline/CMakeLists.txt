@@ -1,4 +1,5 @@
-pulmo_add_test(NAME unit.pipeline SOURCES test_params.cpp test_basics.cpp test_compare.cpp test_io.cpp LABELS unit)
+pulmo_add_test(NAME unit.pipeline SOURCES test_params.cpp test_basics.cpp test_compare.cpp test_io.cpp test_valve_events.cpp
+  LABELS unit)
 # A stand-in stage with parameters, for the contract seen from the shell.
 add_executable(pulmo-contract-check contract_stage.cpp)
 target_link_libraries(pulmo-contract-check PRIVATE pulmo_pipeline)

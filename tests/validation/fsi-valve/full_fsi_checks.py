@@ -33,42 +33,16 @@ import pulmo_prm  # noqa: E402
 TARGETS_MS = ((40, 110), (25, 60))  # opening, closing (thesis 4.4.1 bounds of the issue)
 
 
-def events_of(ts, cs, tol=1e-6):
-    """pulmo-fsi's valve events (pipeline/README.md) from c(t): start at the last sample at
-    a bound before c moves, end at the first sample at the other bound."""
-    out, cur = [], None
-    for i in range(1, len(ts)):
-        a, b = cs[i - 1], cs[i]
-        if a <= tol and b > tol:
-            cur = {"kind": "opening", "start": ts[i - 1], "end": None}
-            out.append(cur)
-        elif a >= 1 - tol and b < 1 - tol:
-            cur = {"kind": "closing", "start": ts[i - 1], "end": None}
-            out.append(cur)
-        if cur is not None and cur["end"] is None:
-            if (cur["kind"] == "opening" and b >= 1 - tol) or (cur["kind"] == "closing" and b <= tol):
-                cur["end"] = ts[i]
-    for e in out:
-        e["complete"] = e["end"] is not None
-        e["duration"] = e["end"] - e["start"] if e["complete"] else None
-    return out
-
-
 def run_data(folder):
-    """summary, monitor and parameters of a run; a continuation FOLDER-cont (restart) is
-    appended and the events recomputed from the joined c(t)."""
-    summary = json.load(open(os.path.join(folder, "summary.json")))
-    mon = read_csv(os.path.join(folder, "monitor.csv"))
+    """summary, monitor and parameters of a run. A continuation FOLDER-cont (a restart)
+    holds the whole run: pulmo-fsi copies the earlier steps of monitor.csv into it and finds
+    the valve events of the whole c(t) (summary.json's valve_events, the one detector)."""
     cont = folder.rstrip("/") + "-cont"
-    if os.path.exists(os.path.join(cont, "summary.json")):
-        more = read_csv(os.path.join(cont, "monitor.csv"))
-        last = mon["t"][-1]
-        keep = [i for i, t in enumerate(more["t"]) if t > last + 1e-12]
-        for k in mon:
-            if k in more:
-                mon[k] += [more[k][i] for i in keep]
-        t0 = mon["t"][0] - (mon["t"][1] - mon["t"][0])
-        summary = dict(summary, valve_events=events_of([t0] + mon["t"], [0.0] + mon["c"]), continued=cont)
+    source = cont if os.path.exists(os.path.join(cont, "summary.json")) else folder
+    summary = json.load(open(os.path.join(source, "summary.json")))
+    if source == cont:
+        summary = dict(summary, continued=cont)
+    mon = read_csv(os.path.join(source, "monitor.csv"))
     prm = pulmo_prm.read(os.path.join(folder, "fsi.used.prm"))  # {'subsection/key': value}
     return summary, mon, prm
 

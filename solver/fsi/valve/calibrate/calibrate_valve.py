@@ -35,6 +35,7 @@ import hashlib
 import json
 import os
 import subprocess
+import tempfile
 import sys
 
 # the scripts' one .prm reader (pipeline/pulmo_prm.py)
@@ -83,39 +84,23 @@ def inversions(bc):
     return rise, fall
 
 
-def events(ts, cs, tol=1e-6):
-    """Opening / closing intervals from c(t) (as pulmo-fsi's valve events)."""
-    out, cur = [], None
-    for i in range(1, len(ts)):
-        a, b = cs[i - 1], cs[i]
-        if cur is None:
-            if a <= tol and b > tol:
-                cur = {"kind": "opening", "start": ts[i - 1]}
-            elif a >= 1 - tol and b < 1 - tol:
-                cur = {"kind": "closing", "start": ts[i - 1]}
-        else:
-            if cur["kind"] == "opening" and b >= 1 - tol:
-                cur["end"] = ts[i]
-                out.append(cur)
-                cur = None
-            elif cur["kind"] == "closing" and b <= tol:
-                cur["end"] = ts[i]
-                out.append(cur)
-                cur = None
-            elif cur["kind"] == "opening" and b <= tol:  # fell back shut: an aborted opening
-                cur["end"] = None
-                out.append(cur)
-                cur = None
-            elif cur["kind"] == "closing" and b >= 1 - tol:
-                cur["end"] = None
-                out.append(cur)
-                cur = None
-    if cur is not None:
-        cur["end"] = None
-        out.append(cur)
-    for e in out:
-        e["duration"] = None if e["end"] is None else e["end"] - e["start"]
-    return out
+EVENTS_TOOL = "pulmo-valve-events"  # set from --bin in main()
+
+
+def events_of_series(ts, series):
+    """The valve events of each c(t) in `series` (a list over the same times `ts`) by
+    pulmo-valve-events, the detector pulmo-fsi writes summary.json's valve_events with
+    (pipeline/valve_events.hpp): one list of events per series."""
+    with tempfile.NamedTemporaryFile("w", suffix=".csv", delete=False) as f:
+        f.write(",".join(["t"] + ["c_%d" % i for i in range(len(series))]) + "\n")
+        for j, t in enumerate(ts):
+            f.write(",".join(["%.17g" % t] + ["%.17g" % cs[j] for cs in series]) + "\n")
+        name = f.name
+    try:
+        found = json.loads(subprocess.check_output([EVENTS_TOOL, name]))
+    finally:
+        os.unlink(name)
+    return [found["c_%d" % i] for i in range(len(series))]
 
 
 def force_model(area, dp, c, k):
@@ -245,14 +230,18 @@ def geometric(lo, hi, n):
 
 def proxy_search(shape, bc, consts, targets, h0, k, grid):
     rise, fall = inversions(bc)
-    ranked = []
+    candidates, series, ts = [], [], None
     for beta in grid["beta"]:
         for gamma in grid["gamma"]:
             for s in grid["s"]:
                 p = {"beta": beta, "gamma": gamma, "s": s, "h0": h0}
                 ts, cs = proxy_run(p, shape, bc, consts, k)
-                pen, o, c = score(events(ts, cs), targets, rise, fall)
-                ranked.append({"penalty": pen, "params": p, "opening": o, "closing": c})
+                candidates.append(p)
+                series.append(cs)
+    ranked = []
+    for p, evs in zip(candidates, events_of_series(ts, series)):
+        pen, o, c = score(evs, targets, rise, fall)
+        ranked.append({"penalty": pen, "params": p, "opening": o, "closing": c})
     ranked.sort(key=lambda r: r["penalty"])
     return ranked
 
@@ -356,7 +345,7 @@ def evaluate_3d(args, p, eta, consts, cal, budget, shape, bc, targets, rise, fal
         cal["evaluations"].append(ev)
         return ev
     folder, mon = res
-    evs = events(mon["t"], mon["c"])
+    evs = json.load(open(os.path.join(folder, "summary.json")))["valve_events"]  # pulmo-fsi's own
     pen = score(evs, targets, rise, fall)[0]
     cal["k"] = fit_force(mon, shape, bc, cal["k"])
     ev = {"folder": evaluation_name(folder), "params": p, "eta": eta, "penalty": pen, "events": evs, "k_fit": cal["k"],
@@ -390,6 +379,8 @@ def main():
                          "showed the proxy's force model off; f the open fraction, else the parameter files'); their "
                          "run folders are reused like the others")
     args = ap.parse_args()
+    global EVENTS_TOOL
+    EVENTS_TOOL = os.path.join(args.bin, "pulmo-valve-events")
     os.makedirs(args.out, exist_ok=True)
     targets = (tuple(float(x) for x in args.opening.split(",")), tuple(float(x) for x in args.closing.split(",")))
     shape_csv = os.path.join(args.out, "shape.csv")

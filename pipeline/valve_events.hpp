@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace pulmo::fsi::valve {
+namespace pulmo {
 
 struct ValveEvent {
   enum class Kind { opening, closing };
@@ -41,4 +41,4 @@ std::vector<ValveEvent> detect_valve_events(const std::vector<double>& t,
 //  "complete": bool, "jump_at_start_Pa": Pa|null}.
 nlohmann::json valve_events_json(const std::vector<ValveEvent>& events);
 
-}  // namespace pulmo::fsi::valve
+}  // namespace pulmo

@@ -6,9 +6,9 @@
 #include <cmath>
 
 #include "pipeline/errors.hpp"
-#include "solver/fsi/valve/valve_events.hpp"
+#include "pipeline/valve_events.hpp"
 
-using namespace pulmo::fsi::valve;
+using namespace pulmo;
 
 namespace {
 

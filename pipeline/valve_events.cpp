@@ -1,4 +1,4 @@
-#include "solver/fsi/valve/valve_events.hpp"
+#include "pipeline/valve_events.hpp"
 
 #include <cmath>
 
@@ -6,7 +6,7 @@
 
 #include "pipeline/errors.hpp"
 
-namespace pulmo::fsi::valve {
+namespace pulmo {
 namespace {
 
 enum class Phase { closed, open, opening, closing, unknown };
@@ -99,4 +99,4 @@ nlohmann::json valve_events_json(const std::vector<ValveEvent>& events) {
   return list;
 }
 
-}  // namespace pulmo::fsi::valve
+}  // namespace pulmo
