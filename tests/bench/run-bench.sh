@@ -14,19 +14,15 @@ report="$here/report.md"
   echo "- commit: $(git -C "$here" describe --always --dirty 2>/dev/null || echo unknown)"
   echo
 } > "$report.tmp"
-json="{"
-first=1
+areas=()
 for b in "$here"/*/bench.sh; do
   [ -f "$b" ] || continue
   area=$(basename "$(dirname "$b")")
   echo "bench: $area"
   bash "$b" "$build" "$work/$area" >> "$report.tmp"
-  if [ -f "$work/$area/bench.json" ]; then
-    [ $first -eq 1 ] || json+=","
-    json+="\"$area\": $(cat "$work/$area/bench.json")"; first=0
-  fi
+  [ -f "$work/$area/bench.json" ] && areas+=("$area=@$work/$area/bench.json")
 done
-json+="}"
+/usr/bin/python3 "$here/bench_json.py" object "$here/report.json.tmp" "${areas[@]}"
 mv "$report.tmp" "$report"
-echo "$json" > "$here/report.json"
+mv "$here/report.json.tmp" "$here/report.json"
 echo "bench: report in $report"

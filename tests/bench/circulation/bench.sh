@@ -29,8 +29,6 @@ cat <<MD
 $(printf '%.0f' "$steps_per_s") RK4 steps per second (median).
 
 MD
-cat > "$work/bench.json" <<JSON
-{"one_beat_integration_s": {"min": $int_min, "median": $int_median},
- "one_beat_process_s": {"min": $proc_min, "median": $proc_median},
- "steps": 8000, "dt_s": 1e-4}
-JSON
+/usr/bin/python3 "$(dirname "$0")/../bench_json.py" object "$work/bench.json" \
+  "one_beat_integration_s={\"min\": $int_min, \"median\": $int_median}" \
+  "one_beat_process_s={\"min\": $proc_min, \"median\": $proc_median}" steps=8000 dt_s=1e-4

@@ -8,7 +8,8 @@ gcc -O3 -march=native -fopenmp "$here/stream_triad.c" -o "$work/stream_triad"
 one=$(OMP_NUM_THREADS=1 "$work/stream_triad")
 two=$(OMP_NUM_THREADS=2 "$work/stream_triad")
 cpu=$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)
-echo "{\"cpu\": \"$cpu\", \"cores\": $(nproc), \"stream_1_thread\": $one, \"stream_2_threads\": $two}" > "$work/bench.json"
+/usr/bin/python3 "$here/../bench_json.py" object "$work/bench.json" "cpu=$cpu" "cores=$(nproc)" \
+  "memory_GiB=$(free -g | awk '/Mem:/{print $2}')" "stream_1_thread=$one" "stream_2_threads=$two"
 best() { echo "$1" | sed 's/.*"best_GBs": \([0-9.]*\).*/\1/'; }
 cat <<MD
 ## Machine

@@ -25,8 +25,8 @@ json_of() { $py -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv
 
 printf '## Meshing (pulmo-surface, pulmo-tetmesh, pulmo-tet2hex)\n\n'
 printf 'Target: the three stages under 60 s together on 2 cores (thesis-size patient).\n\n'
-json="{\"runs\": ["
-first=1
+rows=$work/runs.jsonl; rm -f "$rows"
+record() { $py "$here/../bench_json.py" append "$rows" "$@"; }
 if [ -x "$bin/pulmo-surface" ] && [ -f "$top/data/cases/patient-a/artery-open.stl" ]; then
   printf '| patient | preset | surface [s] | tetmesh [s] | tet2hex [s] | total [s] | tetrahedra | active cells | dofs Q1-Q1 | diameter min / mean / max [mm] | min scaled Jacobian | volume [mL] |\n'
   printf '|---|---|---|---|---|---|---|---|---|---|---|---|\n'
@@ -59,13 +59,10 @@ if [ -x "$bin/pulmo-surface" ] && [ -f "$top/data/cases/patient-a/artery-open.st
         profile=$("$top/pipeline/pvpython" "$here/sizing_profile.py" "$w/hex.vtu" "$case_dir" 2>/dev/null || true)
         profiles+=$'\n'"### $patient, $preset preset"$'\n\n'"$(printf '%s\n' "$profile" | grep '^|')"$'\n'
       fi
-      [ $first -eq 1 ] || json+=","
-      first=0
-      json+="{\"patient\": \"$patient\", \"preset\": \"$preset\", \"surface_s\": $ts, \"tetmesh_s\": $tt,"
-      json+=" \"tet2hex_s\": $th, \"total_s\": $total, \"tetrahedra\": $tets, \"active_cells\": $cells,"
-      json+=" \"dofs_q1_q1\": $dofs, \"cell_diameter_min_m\": $dmin, \"cell_diameter_mean_m\": $dmean,"
-      json+=" \"cell_diameter_max_m\": $dmax, \"min_scaled_jacobian\": $sj, \"volume_m3\": $vol,"
-      json+=" \"profile\": $(printf '%s\n' "$profile" | grep '^{' || echo null)}"
+      record "patient=$patient" "preset=$preset" surface_s=$ts tetmesh_s=$tt tet2hex_s=$th \
+        "total_s=$(printf '%.3f' "$total")" tetrahedra=$tets active_cells=$cells dofs_q1_q1=$dofs \
+        cell_diameter_min_m=$dmin cell_diameter_mean_m=$dmean cell_diameter_max_m=$dmax \
+        min_scaled_jacobian=$sj volume_m3=$vol "profile=$(printf '%s\n' "$profile" | grep '^{' || echo null)"
     done
   done
   printf '\nThesis Table 3.1: patient 1 51752 cells, 235988 dofs, diameter 1.22 / 2.81 / 7.80 mm; patient 2 61036 cells, 276676 dofs, 1.22 / 2.92 / 6.98 mm.\n'
@@ -78,7 +75,13 @@ else
   cells=$(json_of "$work/hex.vtu.report.json" active_cells)
   printf 'pulmo-surface or the synthetic patients are missing: SimVascular bifurcation (shared/data) instead.\n\n'
   printf '| stage | wall time [s] |\n|---|---|\n| pulmo-tetmesh | %s |\n| pulmo-tet2hex (%s hexahedra, + .msh) | %s |\n\n' "$tt" "$cells" "$th"
-  json+="{\"case\": \"sv-bifurcation\", \"tetmesh_s\": $tt, \"tet2hex_s\": $th, \"active_cells\": $cells}"
+  record case=sv-bifurcation tetmesh_s=$tt tet2hex_s=$th active_cells=$cells
 fi
-json+="]}"
-printf '%s\n' "$json" > "$work/bench.json"
+# A tree of 90+ outlets and 150,000+ triangles with no option set (issue 24's targets).
+tree=()
+if [ -x "$bin/pulmo-synth" ]; then
+  $py "$here/tree_bench.py" "$build" "$work/tree"
+  tree=("tree=@$work/tree/tree.json")
+fi
+$py "$here/../bench_json.py" list "$rows" "$work/runs.json"
+$py "$here/../bench_json.py" object "$work/bench.json" "runs=@$work/runs.json" "${tree[@]}"

@@ -51,7 +51,7 @@ def main():
     r["outlets"] = len(truth["boundaries"]) - 1
     surface, tet, hexes = (os.path.join(work, f) for f in ("surface.vtp", "tet.vtu", "hex.vtu"))
     r["surface_s"], r["surface_mb"] = timed(
-        [os.path.join(binary, "pulmo-surface"), "-i", os.path.join(case, "artery-open.stl"), "--length-unit", "mm",
+        [os.path.join(binary, "pulmo-surface"), "-i", os.path.join(case, "artery-open.stl"),
          "--prm", os.path.join(top, "data", "defaults", "surface.demo.prm")] +
         ring_plane_flags(os.path.join(case, "landmarks.json")) + ["-o", surface], os.path.join(work, "surface.log"))
     quality = json.load(open(os.path.join(work, "surface.quality.json")))
@@ -59,6 +59,8 @@ def main():
     r["predicted_hexahedra"] = quality["predicted_hexahedra"]
     r["narrowest_outlet"] = quality["cells_across"]["narrowest"]
     r["fewest_cells_across"] = quality["cells_across"]["fewest"]
+    r["volume_change_by_remeshing_rel"] = quality["volume_change_by_remeshing_rel"]
+    r["length_unit_assumed"] = quality["length_unit_assumed"]
     r["tetmesh_s"], r["tetmesh_mb"] = timed(
         [os.path.join(binary, "pulmo-tetmesh"), "-i", surface, "--prm", os.path.join(top, "data", "defaults", "tetmesh.prm"),
          "-o", tet], os.path.join(work, "tetmesh.log"))

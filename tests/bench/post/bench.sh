@@ -23,5 +23,6 @@ printf '| mesh | output steps | images | pulmo-post wall time | target | output 
 printf '| %d hexahedra (synthetic pipe) | 100 | %d | %.1f s | < 120 s: %s | %d MB |\n\n' "$cells" "$images" "$post" \
   "$([ "$verdict" = 1 ] && echo met || echo MISSED)" "$size"
 printf '(writing the synthetic run folder took %.1f s, not counted)\n\n' "$gen"
-printf '{"hexahedra": %d, "steps": 100, "images": %d, "wall_time_s": %.2f, "target_s": 120, "met": %s, "output_MB": %d}\n' \
-  "$cells" "$images" "$post" "$([ "$verdict" = 1 ] && echo true || echo false)" "$size" > "$work/bench.json"
+/usr/bin/python3 "$(dirname "$0")/../bench_json.py" object "$work/bench.json" hexahedra=$cells steps=100 \
+  images=$images "wall_time_s=$(printf '%.2f' "$post")" target_s=120 \
+  "met=$([ "$verdict" = 1 ] && echo true || echo false)" output_MB=$size

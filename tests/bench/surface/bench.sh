@@ -13,8 +13,7 @@ echo "## pulmo-surface"
 echo
 echo "| case | preset | triangles | min quality | wall time [s] |"
 echo "|---|---|---|---|---|"
-json="["
-first=1
+rows="$work/rows.jsonl"; rm -f "$rows"
 for patient in patient-a patient-b; do
   case_dir="$top/data/cases/$patient"
   [ -f "$case_dir/artery-open.stl" ] || continue
@@ -34,11 +33,9 @@ print(','.join(str(x*1e-3) for x in r['point']), ','.join(str(x) for x in r['nor
 import json; q=json.load(open('${out%.vtp}.quality.json'))['quality']
 print(q['triangles'], round(q['quality']['min'],3))")
     printf "| %s | %s | %s | %s | %.2f |\n" "$patient" "$preset" "${stats% *}" "${stats#* }" "$t"
-    [ $first -eq 1 ] || json+=","
-    json+="{\"case\":\"$patient\",\"preset\":\"$preset\",\"triangles\":${stats% *},\"wall_s\":$t}"
-    first=0
+    /usr/bin/python3 "$top/tests/bench/bench_json.py" append "$rows" "case=$patient" "preset=$preset" \
+      "triangles=${stats% *}" "wall_s=$(printf '%.3f' "$t")"
   done
 done
-json+="]"
 echo
-echo "$json" > "$work/bench.json"
+/usr/bin/python3 "$top/tests/bench/bench_json.py" list "$rows" "$work/bench.json"

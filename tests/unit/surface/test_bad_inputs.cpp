@@ -132,6 +132,17 @@ TEST_F(BadInput, NoLengthUnitFits) {
   expect_refused("-i " + file("tube-nounit.stl"), {"tube-nounit.stl", "does not say its length unit", "--length-unit"});
 }
 
+TEST_F(BadInput, OutletTooNarrowForTheRadiusSizing) {
+  // A 10 mm tube (24-gon ends: 9.94 mm by area) with 2 cells per radius needs 2.49 mm edges
+  // at its ends; a minimum edge of 3 mm cannot give them: refused before remeshing, naming
+  // the cap (the inlet, first of two alike ends), its diameter and the edge it needs.
+  write_mesh(make_tube(5, 40, 24, 9), file("tube-narrow.vtp"), "mm");
+  expect_refused("-i " + file("tube-narrow.vtp") +
+                     " --set remesh/sizing=radius --set remesh/cells_per_radius=2 --set remesh/min_edge_length=0.003",
+                 {"tube-narrow.vtp", " (tag 2) is 9.94 mm across", "needs an edge length of 2.49 mm",
+                  "remesh/min_edge_length"});
+}
+
 TEST_F(BadInput, WrongNumberOfEnds) {
   write_mesh(make_tube(5, 40, 24, 9), file("tube.vtp"), "mm");
   expect_refused("-i " + file("tube.vtp") + " --set caps/expected_ends=3", {"2 open ends", "3 are expected"});
