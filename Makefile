@@ -3,6 +3,7 @@
 #   make build       configure and build (Release) into build/
 #   make test        ctest labels unit, golden, mpi, e2e (under 30 minutes on 2 cores)
 #   make validate    ctest label validation: the long verification runs, each prints its figure
+#                    (budget: about 2 hours on 2 cores; Full FSI 17 min per case, Womersley 35 min)
 #   make bench       benchmarks, report in tests/bench/report.md
 #   make demo        the whole pipeline on the synthetic patient-a, demo resolution
 #   make golden-update STAGE=surface CASE=tube   the only writer of golden expected files

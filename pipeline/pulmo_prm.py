@@ -25,7 +25,7 @@ comment rule, the same errors), so a script sees what the stages see.
 
 Python:
     import pulmo_prm
-    prm = pulmo_prm.read("data/defaults/fsi.demo.prm", "data/cases/patient-a/fsi.demo.prm")
+    prm = pulmo_prm.read("data/defaults/fsi.demo.prm", "my-case/fsi.demo.prm")
     pulmo_prm.get(prm, "valve/coupling")                  # 'implicit'
     pulmo_prm.get_float(prm, "time/time step")            # 0.004
     pulmo_prm.get_float(["a.prm", "b.prm"], "valve/open fraction", 1.0)

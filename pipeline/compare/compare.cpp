@@ -13,9 +13,12 @@
 #include <vtkDataArray.h>
 #include <vtkDataSet.h>
 #include <vtkFieldData.h>
+#include <vtkHausdorffDistancePointSetFilter.h>
 #include <vtkMeshQuality.h>
 #include <vtkPointData.h>
 #include <vtkPolyData.h>
+#include <vtkPointSet.h>
+#include <vtkSmartPointer.h>
 #include <vtkStringArray.h>
 #include <vtkUnstructuredGrid.h>
 
@@ -228,6 +231,19 @@ void compare_exact_topology(Report& rep, vtkDataSet* a, vtkDataSet* b) {
     rep.topology_problems.push_back(fmt::format("{} cells differ in type or connectivity", differing));
 }
 
+// Symmetric Hausdorff distance between two point sets, each point to the other's cells
+// (VTK's filter: the largest distance from a point of one to the surface of the other).
+double hausdorff_distance(vtkDataSet* a, vtkDataSet* b) {
+  auto pa = vtkPointSet::SafeDownCast(a), pb = vtkPointSet::SafeDownCast(b);
+  if (!pa || !pb) throw InputError("hausdorff_abs needs point sets (.vtp, .vtu)");
+  auto filter = vtkSmartPointer<vtkHausdorffDistancePointSetFilter>::New();
+  filter->SetInputData(0, pa);
+  filter->SetInputData(1, pb);
+  filter->SetTargetDistanceMethodToPointToCell();
+  filter->Update();
+  return filter->GetHausdorffDistance();
+}
+
 void compare_invariants(Report& rep, vtkDataSet* a, vtkDataSet* b, const nlohmann::json& inv) {
   const double pct = inv.value("count_percent", 0.0);
   auto count_check = [&](const char* what, double na, double nb) {
@@ -243,6 +259,12 @@ void compare_invariants(Report& rep, vtkDataSet* a, vtkDataSet* b, const nlohman
     if (std::abs(ma - mb) > inv[key].get<double>() * std::abs(mb))
       rep.topology_problems.push_back(fmt::format("total {} {:.10g} against {:.10g} expected",
                                                   dim == 2 ? "area" : "volume", ma, mb));
+  }
+  if (inv.contains("hausdorff_abs")) {
+    const double d = hausdorff_distance(a, b), tol = inv["hausdorff_abs"].get<double>();
+    rep.notes.push_back(fmt::format("Hausdorff distance to the expected surface {:.3g} (tolerance {:.3g})", d, tol));
+    if (!(d <= tol))
+      rep.topology_problems.push_back(fmt::format("Hausdorff distance {:.4g} to the expected surface, beyond {:.4g}", d, tol));
   }
   if (inv.contains("quality_abs")) {
     const double qa = min_quality(a), qb = min_quality(b);
@@ -281,6 +303,7 @@ bool Report::ok() const {
 
 std::string Report::text() const {
   std::string out;
+  for (const auto& n : notes) out += "  note: " + n + "\n";
   for (const auto& p : topology_problems) out += "  topology: " + p + "\n";
   for (const auto& f : fields) {
     const char* verdict = f.ok() ? "ok  " : "FAIL";

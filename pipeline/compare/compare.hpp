@@ -4,7 +4,7 @@
 //   {
 //     "topology": "exact" | "invariants" | "none",
 //     "invariants": { "count_percent": 2, "volume_rel": 1e-6, "area_rel": 1e-6,
-//                     "quality_abs": 0.05, "cell_entity_ids": true },
+//                     "quality_abs": 0.05, "cell_entity_ids": true, "hausdorff_abs": 2e-4 },
 //     "fields": { "pressure": {"abs": 1e-8, "rel": 1e-6},
 //                 "BoundaryNames": {"exact": true},
 //                 "Points": {"abs": 1e-12, "rel": 0} }
@@ -12,7 +12,9 @@
 // A value passes when |a - b| <= abs + rel * |b| (b the expected file). Every field in
 // either file must have an entry, or the comparison fails. Under "exact" topology fields
 // are compared value by value; under "invariants" (meshing outputs, whose exact points
-// may change with a library version) by their per-component minimum, maximum and mean.
+// may change with a library version) by their per-component minimum, maximum and mean,
+// and, with "hausdorff_abs", by the symmetric point-to-cell Hausdorff distance between
+// the two surfaces (the surface goldens hold it to a tenth of their edge length).
 // Every field is checked before the verdict; the report says how many values were off
 // and the largest difference per field.
 #pragma once
@@ -35,6 +37,7 @@ struct FieldReport {
 
 struct Report {
   std::vector<std::string> topology_problems;
+  std::vector<std::string> notes;  // measured figures worth printing (e.g. the Hausdorff distance)
   std::vector<FieldReport> fields;
   bool ok() const;
   std::string text() const;

@@ -29,7 +29,11 @@ void declare_fsi_parameters(Parameters& prm) {
   bc::declare_parameters(prm);
   riis::declare_parameters(prm);
   prm.real("valve/density factor", 1.0, "", "full-fsi: s in rho_Gamma = s 2 eps rho")
-      .real("valve/initial curvature term", 0.0, "1/m", "full-fsi: H0 in int (H - H_hat - H0) delta")
+      .text("valve/initial curvature term", "auto",
+            "full-fsi: H0 in int (H - H_hat - H0) delta [1/m], or auto: the valve's bound (the smallest mean of "
+            "H - H_hat over c on its surface, 20 intervals, as fsi-valve-shape) less valve/initial curvature margin")
+      .real("valve/initial curvature margin", 20.0, "1/m",
+            "full-fsi, initial curvature term = auto: H0 = the valve's bound less this (the calibration's margin)", 0.0)
       .selection("valve/fluid stress", "full", {"full", "pressure"},
                  "full-fsi: fluid force from the full normal stress jump or the pressure jump only");
   solve::declare_parameters(prm);

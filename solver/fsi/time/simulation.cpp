@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -9,6 +11,7 @@
 #include "pipeline/tags.hpp"
 #include "solver/fsi/fsi_parameters.hpp"
 #include "solver/fsi/petsc_check.hpp"
+#include "pipeline/valve/valve_geometry.hpp"
 #include "pipeline/valve_events.hpp"
 
 namespace pulmo::fsi::time {
@@ -68,6 +71,7 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   bp.open_fraction = motion_->open_fraction();
   bp.band_shortcuts = prm.get_bool("valve/band shortcuts");
   band_ = std::make_unique<riis::ValveBand>(local_, std::move(in.surfaces), bp);
+  initial_curvature_ = resolve_initial_curvature();
   // 4. State: at rest, or from a checkpoint.
   x_ = dofs_->create_ghosted_vector();
   x_prev_ = dofs_->create_ghosted_vector();
@@ -193,6 +197,33 @@ const std::vector<Simulation::ValvePoint>& Simulation::valve_points() const {
   return valve_points_;
 }
 
+double Simulation::resolve_initial_curvature() const {
+  const std::string text = prm_.get_text("valve/initial curvature term");
+  if (text != "auto") {
+    char* end = nullptr;
+    const double h0 = std::strtod(text.c_str(), &end);
+    require_input(end != text.c_str() && *end == '\0' && std::isfinite(h0),
+                  fmt::format("parameter 'valve/initial curvature term' = '{}' is neither a number [1/m] nor auto", text));
+    return h0;
+  }
+  if (!motion_->needs_integrals() || valve_files_.empty()) return 0.0;
+#ifdef PULMO_HAVE_FSI_VALVE
+  // The calibration's rule (solver/fsi/valve/calibrate): H0 = the smallest mean of
+  // H - H_hat over c on the valve's surface less a margin, so that the elastic term pulls
+  // towards closure at every opening; derived from each valve, so that no case sets it.
+  double bound = std::numeric_limits<double>::infinity();
+  for (const auto& file : valve_files_)
+    for (const auto& row : valve::tabulate_valve_shape(valve_geometry::read_valve_surface(file, true), 20))
+      if (row.area > 0) bound = std::min(bound, row.curvature_change / row.area);
+  const double h0 = bound - prm_.get_real("valve/initial curvature margin");
+  log::info("pulmo-fsi: initial curvature term auto: the valve's bound {:.6g} 1/m less the margin: H0 = {:.6g} 1/m",
+            bound, h0);
+  return h0;
+#else
+  return 0.0;
+#endif
+}
+
 void Simulation::check_band_elastic_sign() {
 #ifdef PULMO_HAVE_FSI_VALVE
   // The elastic term the ODE integrates is the band integral E(c) = int (H - H_hat - H0)
@@ -200,7 +231,7 @@ void Simulation::check_band_elastic_sign() {
   // only part of the surface's curvature change (the hinge lies outside the fluid), so the
   // two can disagree in sign. The sign rule (model-notes section 4) is checked on what
   // the solver uses: the band at c = 0, 0.1, ..., 1 on this mesh.
-  const double gamma = motion_->elasticity(), h0 = prm_.get_real("valve/initial curvature term");
+  const double gamma = motion_->elasticity(), h0 = initial_curvature_;
   std::vector<valve::ValveShapeRow> rows;
   std::string table;
   for (int i = 0; i <= 10; ++i) {
@@ -235,7 +266,7 @@ riis::ValveIntegrals Simulation::valve_integrals(Vec state) const {
   vp.eps = band_->parameters().half_thickness;
   vp.blood_density = coefficients_.density;
   vp.density_scaling = prm_.get_real("valve/density factor");
-  vp.initial_curvature = prm_.get_real("valve/initial curvature term");
+  vp.initial_curvature = initial_curvature_;
   valve::ValveIntegrals sums;
   dofs::GhostedArray x(state, true);
   for (const auto& point : valve_points()) {
@@ -664,6 +695,7 @@ nlohmann::json Simulation::summary_json(const RunSettings& run, const RunTotals&
                               {"solve", total.solve * per},
                               {"output", total.output * per}}}};
   if (run.full_fsi) summary["mean_step_s"]["valve_ode"] = totals.valve_ode_s * per;
+  if (run.full_fsi) summary["initial_curvature_term"] = initial_curvature_;
   return summary;
 }
 

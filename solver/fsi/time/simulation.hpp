@@ -52,6 +52,7 @@ class Simulation {
  private:
   void check_valves();
   void check_band_elastic_sign();
+  double resolve_initial_curvature() const;  // 'valve/initial curvature term': a number or auto
   // The integrals of eq. 2.9 for the fluid state x (ghosted) on the band's current surface.
   riis::ValveIntegrals valve_integrals(Vec x) const;
   // The band's quadrature points with their shape functions and level-set samples, rebuilt
@@ -158,6 +159,7 @@ class Simulation {
   mutable std::vector<ValvePoint> valve_points_;
   mutable long valve_points_version_ = -1;
   double t0_ = 0, dt_ = 0, t_ = 0, max_velocity_ = 0;
+  double initial_curvature_ = 0;  // H0 [1/m], resolved once (auto: from the valve)
   long step_ = 0, n_steps_ = 0, outputs_written_ = 0;
   int upstream_tag_ = -1;
   bool restarted_ = false;

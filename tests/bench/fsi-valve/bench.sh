@@ -6,7 +6,7 @@
 # 0.176 s: the worst case, the valve moving every step).
 #   bench.sh BUILD_DIR WORK_DIR   -> Markdown on stdout, WORK_DIR/bench.json
 # Inputs: PULMO_VALVE_INPUTS/<case>/demo (default SOURCE/runs/patient-a/demo, made by make demo)
-# and data/defaults/fsi.demo.prm with the case's calibrated data/cases/<case>/fsi.demo.prm over it;
+# and data/defaults/fsi.demo.prm (the shipped valve parameters; a case file over it if any);
 # BENCH_T0, BENCH_STEPS (the first window, default 0.15 s, 93 steps), BENCH_SET (one more
 # 'key=value' for the Full FSI runs), FSI_RANKS (default 2).
 set -euo pipefail

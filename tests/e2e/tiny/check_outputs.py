@@ -58,7 +58,22 @@ check(len(wss) >= 2, f"wss.csv has {len(wss)} processed steps")
 for col in ("wss_mean", "wss_max"):
     vals = [float(r[col]) for r in wss]
     check(all(math.isfinite(v) and v >= 0 for v in vals), f"{col} finite and >= 0 at every step")
-within("wss_max_Pa", max(float(r["wss_max"]) for r in wss))
+# WSS against its analytic order of magnitude: Poiseuille's 4 mu Q / (pi R^3) with the inflow
+# Q of that step and the inlet's radius R. The real flow is developing and its branches are
+# narrower, so the mean is a few times that and the peak (at the valve, the branch origins)
+# an order more; bounds.json holds the ratios' ranges.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "pipeline"))
+import pulmo_prm  # noqa: E402
+mu = pulmo_prm.get_float(pulmo_prm.read(os.path.join(run, "fsi/fsi.used.prm")), "physics/viscosity")
+r_inlet = 0.5 * next(c["diameter_m"] for c in caps if c["tag"] == 2)
+for r in wss:
+    t = float(r["t"])
+    if t < float(rows[0]["t"]) - 1e-9:
+        continue  # the initial state, before the first step: fluid at rest
+    q = abs(float(min(rows, key=lambda m: abs(float(m["t"]) - t))["Q_inlet"]))
+    tau = 4 * mu * q / (math.pi * r_inlet ** 3)
+    within("wss_mean_over_poiseuille", float(r["wss_mean"]) / tau)
+    within("wss_max_over_poiseuille", float(r["wss_max"]) / tau)
 report = os.path.join(run, "post/report.html")
 check(os.path.isfile(report) and os.path.getsize(report) > 1000, "post/report.html present")
 plots = os.path.join(run, "post/plots")

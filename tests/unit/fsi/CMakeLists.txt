@@ -24,6 +24,10 @@ if(TARGET pulmo-surface AND TARGET pulmo-tetmesh AND TARGET pulmo-tet2hex)
   pulmo_add_test(NAME unit.fsi.poiseuille_stages SOURCES poiseuille_pipeline_test.cpp LIBS pulmo_fsi_testsupport
     LABELS unit TIMEOUT 900)
   add_dependencies(unit.fsi.poiseuille_stages pulmo-surface pulmo-tetmesh pulmo-tet2hex pulmo-fsi)
+  # Womersley flow (alpha 4) on such a pipe: the unsteady check of make test.
+  pulmo_add_test(NAME unit.fsi.womersley SOURCES womersley_test.cpp LIBS pulmo_fsi_testsupport
+    LABELS unit TIMEOUT 900)
+  add_dependencies(unit.fsi.womersley pulmo-surface pulmo-tetmesh pulmo-tet2hex pulmo-fsi)
 endif()
 
 # Writes test pipes for bench.sh and scripts (not a pipeline stage).

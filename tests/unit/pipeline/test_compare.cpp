@@ -118,6 +118,31 @@ TEST(Compare, InvariantsAcceptARemeshWithinBoundsAndRejectTagChanges) {
   EXPECT_FALSE(pulmo::compare::compare_files(c, b, tol).ok());
 }
 
+TEST(Compare, HausdorffDistanceBoundsTheSurfaceShape) {
+  // Two remeshes of the unit-diameter sphere lie within their chord error of each other
+  // (well below 0.005 at 40 divisions); the same sphere moved by 0.02 along x is 0.02 away.
+  const auto a = save(sphere(40), "h-fine.vtp");
+  const auto b = save(sphere(41), "h-fine2.vtp");
+  json tol = json::parse(R"({"topology": "invariants", "invariants": {"count_percent": 10, "hausdorff_abs": 0.005},
+      "fields": {"Points": {"abs": 0.05}, "pressure": {"abs": 100, "rel": 0.1}, "CellEntityIds": {"abs": 0},
+                 "LengthUnit": {"exact": true}}})");
+  const auto r = pulmo::compare::compare_files(a, b, tol);
+  EXPECT_TRUE(r.ok()) << r.text();
+  EXPECT_NE(r.text().find("Hausdorff distance"), std::string::npos) << r.text();
+  auto moved = sphere(41);
+  for (vtkIdType i = 0; i < moved->GetNumberOfPoints(); ++i) {
+    double x[3];
+    moved->GetPoint(i, x);
+    x[0] += 0.02;
+    moved->GetPoints()->SetPoint(i, x);
+  }
+  const auto m = save(moved, "h-moved.vtp");
+  const auto rm = pulmo::compare::compare_files(m, b, tol);
+  EXPECT_FALSE(rm.ok()) << rm.text();
+  ASSERT_FALSE(rm.topology_problems.empty());
+  EXPECT_NE(rm.topology_problems[0].find("Hausdorff distance 0.02"), std::string::npos) << rm.text();
+}
+
 TEST(Compare, CsvColumnsAreFields) {
   const std::string a = (dir() / "a.csv").string(), b = (dir() / "b.csv").string();
   std::ofstream(a) << "t,c\n0,0\n0.1,0.5\n";

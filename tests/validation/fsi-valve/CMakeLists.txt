@@ -2,9 +2,13 @@
 # part of make test). full_fsi.sh runs the case's calibrated valve parameters, the half time
 # step and eta = 1 / eta = 0, then full_fsi_checks.py (event checks, thesis figure 4.11 PNG).
 # Skipped (77) without the case's demo inputs (make patient CASE=... RES=demo).
-foreach(case patient-a patient-b)
-  pulmo_add_script_test(NAME validation.fsi-valve.full_fsi.${case}
+# patient-b is the calibration case: its run repeats the calibration's targets, hence the
+# name 'reproduction'; patient-a is held out (full_fsi_checks.py says which in its verdict).
+foreach(pair "patient-a;full_fsi" "patient-b;full_fsi_reproduction")
+  list(GET pair 0 case)
+  list(GET pair 1 kind)
+  pulmo_add_script_test(NAME validation.fsi-valve.${kind}.${case}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/full_fsi.sh ${CMAKE_BINARY_DIR} ${case} demo
     LABELS validation TIMEOUT 14400)
-  set_tests_properties(validation.fsi-valve.full_fsi.${case} PROPERTIES SKIP_RETURN_CODE 77)
+  set_tests_properties(validation.fsi-valve.${kind}.${case} PROPERTIES SKIP_RETURN_CODE 77)
 endforeach()

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Scenario Full FSI validation (thesis 4.4): pulmo-fsi with valve/motion = full-fsi
-# and the calibrated valve parameters (data/cases/<case>/fsi.<res>.prm over data/defaults/), pulmo-thesis
+# and the shipped valve parameters (data/defaults/fsi.<res>.prm; a case file over them if it has one), pulmo-thesis
 # boundary pressures, systole and early diastole, on the demo-resolution inputs of the case
 # (hex.vtu, valve.vtp, circulation/bc.csv as `make patient` makes them), then
 # full_fsi_checks.py: closed until the jump builds up, one opening and one closing, opening

@@ -31,6 +31,15 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import pulmo_prm  # noqa: E402
 
 TARGETS_MS = ((40, 110), (25, 60))  # opening, closing (thesis 4.4.1 bounds of the issue)
+# The case the shipped valve parameters were calibrated on (solver/fsi/valve/calibrate):
+# its checks repeat the calibration's own targets, so they are a reproduction, not a
+# validation; every other case is held out (the shipped parameters, unchanged, with the
+# initial curvature term pulmo-fsi derives from that case's valve).
+CALIBRATION_CASE = "patient-b"
+
+
+def kind_of(case):
+    return "REPRODUCTION (the calibration case)" if case == CALIBRATION_CASE else "held-out validation"
 
 
 def run_data(folder):
@@ -169,7 +178,7 @@ def main():
     failed = [k for k, v in cal["checks"].items() if not v]
     if results.get("half_dt_ok") is False:
         failed.append("half_dt_shift_below_5_ms")
-    print("full-fsi %s: %s" % (args.case, "PASS" if ok else "FAIL: " + ", ".join(failed)))
+    print("full-fsi %s, %s: %s" % (args.case, kind_of(args.case), "PASS" if ok else "FAIL: " + ", ".join(failed)))
     return 0 if ok else 1
 
 

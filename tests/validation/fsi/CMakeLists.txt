@@ -12,6 +12,13 @@ if(TARGET unit.fsi.poiseuille_stages)
   set_tests_properties(validation.fsi.poiseuille_stages_rate PROPERTIES LABELS validation TIMEOUT 7200
     ENVIRONMENT "${PULMO_TEST_ENV};PULMO_FSI_LONG=1")
 endif()
+# Womersley flow at alpha 4 (0.5 mm surface edge) and 10, and BDF1's time-step study
+# (womersley_test.cpp).
+if(TARGET unit.fsi.womersley)
+  add_test(NAME validation.fsi.womersley COMMAND unit.fsi.womersley --gtest_filter=*Alpha4*:*Alpha10*:*FirstOrder*)
+  set_tests_properties(validation.fsi.womersley PROPERTIES LABELS validation TIMEOUT 7200
+    ENVIRONMENT "${PULMO_TEST_ENV};PULMO_FSI_LONG=1")
+endif()
 # Scenario Trial (thesis 4.3) on the synthetic patients at demo resolution: runs the
 # pipeline's stages (make -f pipeline/stages.mk trial) into build/tests/fsi-validation/<case>
 # and checks slice velocity, mass balance, bifurcation pressure and the closed valve's
