@@ -30,3 +30,8 @@ foreach(case patient-a patient-b)
     LABELS validation TIMEOUT 7200)
   set_tests_properties(validation.fsi.scenario_trial.${case} PROPERTIES SKIP_RETURN_CODE 77)
 endforeach()
+# The inlet treatments on patient-a's demo inputs (inlet_treatments.sh; needs make demo first).
+pulmo_add_script_test(NAME validation.fsi.inlet_treatments.patient-a
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/inlet_treatments.sh ${CMAKE_BINARY_DIR} patient-a
+  LABELS validation TIMEOUT 3600)
+set_tests_properties(validation.fsi.inlet_treatments.patient-a PROPERTIES SKIP_RETURN_CODE 77)
