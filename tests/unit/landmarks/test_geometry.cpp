@@ -120,13 +120,13 @@ TEST(Landmarks, TubeWithoutSinusesFollowsTheInletDiameterRule) {
   EXPECT_LT(deg_between(r.reference, Vec3::UnitX()), 0.5);
   for (int k = 0; k < 3; ++k) {
     const Vec3 c = r.commissures[size_t(k)];
-    EXPECT_NEAR(azimuth_z(c), 120.0 * k, 1.0) << "commissure " << k;
+    EXPECT_LT(angle_diff(azimuth_z(c), 120.0 * k), 1.0) << "commissure " << k;
     EXPECT_NEAR(c.z(), r.ring_point.z() - 3 * mm, 0.05 * mm);
     EXPECT_NEAR(std::hypot(c.x(), c.y()), 12 * mm, 0.05 * mm);
   }
   for (int j = 0; j < 6; ++j) {
     const Vec3 v = r.stent_vertices[size_t(j)];
-    EXPECT_NEAR(azimuth_z(v), 60.0 * j, 1.0) << "stent vertex " << j;
+    EXPECT_LT(angle_diff(azimuth_z(v), 60.0 * j), 1.0) << "stent vertex " << j;
     EXPECT_NEAR(v.z(), r.ring_point.z(), 1e-6);
     EXPECT_NEAR(std::hypot(v.x(), v.y()), 12 * mm, 0.05 * mm);
   }
@@ -134,8 +134,8 @@ TEST(Landmarks, TubeWithoutSinusesFollowsTheInletDiameterRule) {
   Options o;
   o.commissure_azimuth = 25;
   const Result turned = find_landmarks(tube.surface, o, "tube");
-  EXPECT_NEAR(azimuth_z(turned.commissures[0]), 25, 1.0);
-  EXPECT_NEAR(azimuth_z(turned.stent_vertices[1]), 85, 1.0);
+  EXPECT_LT(angle_diff(azimuth_z(turned.commissures[0]), 25), 1.0);
+  EXPECT_LT(angle_diff(azimuth_z(turned.stent_vertices[1]), 85), 1.0);
 }
 
 // Three lobes centred at 30, 150, 270 degrees: the commissures lie between them (90, 210,
