@@ -393,6 +393,26 @@ namespace {
 
 }  // namespace
 
+// Moves each vertex i by (factor - 1) offset[i] along the unit gradient of the lumen
+// function (the calibration step shared by calibrate_roughness and calibrate_tree_roughness).
+void ArteryModel::move_along_lumen_gradient(vtkPoints* points, const std::vector<double>& offset,
+                                            double factor) const {
+  const vtkIdType n = points->GetNumberOfPoints();
+  const double e = 1e-3;
+  for (vtkIdType i = 0; i < n; ++i) {
+    double p[3];
+    points->GetPoint(i, p);
+    const Vec3 x(p[0], p[1], p[2]);
+    Vec3 grad;
+    for (int a = 0; a < 3; ++a)
+      grad[a] = (lumen_local(x + e * Vec3::Unit(a)) - lumen_local(x - e * Vec3::Unit(a))) / (2 * e);
+    if (grad.norm() < 1e-6) continue;
+    const Vec3 q = x + (factor - 1) * offset[static_cast<size_t>(i)] * grad.normalized();
+    points->SetPoint(i, q.data());
+  }
+  points->Modified();
+}
+
 // Decimation keeps the tips of the bumps more often than the flats between them, so the
 // wall's RMS distance from the noise-free lumen comes out about 20 % above the noise
 // field's. Scaling each vertex's offset along the lumen gradient makes that RMS equal
@@ -411,19 +431,7 @@ void ArteryModel::calibrate_roughness(vtkPolyData* surface, double sigma) const 
   }
   const double rms = std::sqrt(sq / static_cast<double>(std::max<vtkIdType>(n, 1)));
   if (rms <= 0) return;
-  const double factor = sigma / rms, e = 1e-3;
-  for (vtkIdType i = 0; i < n; ++i) {
-    double p[3];
-    points->GetPoint(i, p);
-    const Vec3 x(p[0], p[1], p[2]);
-    Vec3 grad;
-    for (int a = 0; a < 3; ++a)
-      grad[a] = (lumen_local(x + e * Vec3::Unit(a)) - lumen_local(x - e * Vec3::Unit(a))) / (2 * e);
-    if (grad.norm() < 1e-6) continue;
-    const Vec3 q = x + (factor - 1) * offset[static_cast<size_t>(i)] * grad.normalized();
-    points->SetPoint(i, q.data());
-  }
-  points->Modified();
+  move_along_lumen_gradient(points, offset, sigma / rms);
   log::verbose("surface roughness: RMS {:.3f} mm before calibration, {:.3f} mm requested", rms, sigma);
 }
 

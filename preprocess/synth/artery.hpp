@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 #include <vtkSmartPointer.h>
 
+class vtkPoints;
 class vtkPolyData;
 class vtkImageData;
 
@@ -155,6 +156,7 @@ class ArteryModel {
   void build_sinuses();
   static std::vector<Sphere> spheres_along(const Curve& c);
   void calibrate_roughness(vtkPolyData* surface_local, double sigma) const;
+  void move_along_lumen_gradient(vtkPoints* points, const std::vector<double>& offset, double factor) const;
   Vec3 wall_point_local(const Vec3& from, const Vec3& direction) const;
   // > 0 where the open surface is kept; `gradient` receives the active plane's normal.
   double clip_scalar_local(const Vec3& x, Vec3* gradient = nullptr) const;

@@ -1494,19 +1494,7 @@ void ArteryModel::calibrate_tree_roughness(vtkPolyData* surface, double sigma) c
   }
   const double rms = std::sqrt(sq / static_cast<double>(std::max<vtkIdType>(n, 1)));
   if (rms <= 0) return;
-  const double factor = sigma / rms, e = 1e-3;
-  for (vtkIdType i = 0; i < n; ++i) {
-    double p[3];
-    points->GetPoint(i, p);
-    const Vec3 x(p[0], p[1], p[2]);
-    Vec3 grad;
-    for (int a = 0; a < 3; ++a)
-      grad[a] = (lumen_local(x + e * Vec3::Unit(a)) - lumen_local(x - e * Vec3::Unit(a))) / (2 * e);
-    if (grad.norm() < 1e-6) continue;
-    const Vec3 q = x + (factor - 1) * offset[static_cast<size_t>(i)] * grad.normalized();
-    points->SetPoint(i, q.data());
-  }
-  points->Modified();
+  move_along_lumen_gradient(points, offset, sigma / rms);
   log::verbose("surface roughness: RMS {:.3f} mm (in local noise units) before calibration, {:.3f} mm requested",
                rms, sigma);
 }
