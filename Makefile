@@ -3,7 +3,9 @@
 #   make build       configure and build (Release) into build/
 #   make test        ctest labels unit, golden, mpi, e2e (under 30 minutes on 2 cores)
 #   make validate    ctest label validation: the long verification runs, each prints its figure
-#                    (budget: about 2 hours on 2 cores; Full FSI 17 min per case, Womersley 35 min)
+#                    (budget: about 4 hours on 2 cores; Full FSI 17 min per case, Womersley 35 min,
+#                    the events' time-step study 75 min (its 0.1 ms run about an hour), the inlet
+#                    treatments at thesis resolution 15 min, the outlets on the tree 15 min)
 #   make bench       benchmarks, report in tests/bench/report.md
 #   make demo        the whole pipeline on the synthetic patient-a, demo resolution
 #   make golden-update STAGE=surface CASE=tube   the only writer of golden expected files
@@ -21,7 +23,7 @@ export OMPI_ALLOW_RUN_AS_ROOT = 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM = 1
 export OMPI_MCA_rmaps_base_oversubscribe = 1
 
-.PHONY: deps build test validate bench demo golden-update clean configure
+.PHONY: deps build test validate validation-report bench demo golden-update clean configure
 STAGE_TARGETS := patient circulation surface tetmesh tet2hex valve-place valve-open fsi post \
                  trial cycle sweep calibrate calibrate-valve
 .PHONY: $(STAGE_TARGETS)
@@ -47,7 +49,11 @@ test: build
 	cd $(BUILD) && ctest -L 'unit|golden|mpi|e2e' -j $(CTEST_JOBS) --output-on-failure
 
 validate: build
-	cd $(BUILD) && ctest -L validation --output-on-failure -V
+	cd $(BUILD) && ctest -L validation --output-on-failure -V; status=$$?; \
+	  python3 $(CURDIR)/tests/validation/report.py $(CURDIR)/$(BUILD) $(CURDIR)/tests/validation; exit $$status
+
+validation-report:
+	python3 tests/validation/report.py $(BUILD) tests/validation
 
 bench: build
 	bash tests/bench/run-bench.sh $(BUILD)

@@ -11,7 +11,8 @@
 # (data/defaults/<stage>.<RES>.prm, else data/defaults/<stage>.prm), then the case's own
 # (CASE/<stage>.<RES>.prm, else CASE/<stage>.prm), which overrides only what it sets (the
 # calibrated valve of data/cases/patient-*/fsi.<RES>.prm). CASE/case.mk may set the variables below (SURFACE,
-# SURFACE_UNIT, CIRC_PRESET, TEMPLATE, FSI_PRESSURE). Outputs go to runs/<case>/<RES>/.
+# SURFACE_UNIT, CIRC_PRESET, TEMPLATE, FSI_PRESSURE, OUTLETS, OUTLET_SPLIT). Outputs go to
+# runs/<case>/<RES>/.
 # VALVE=full-fsi|instantaneous|... overrides the fsi parameter file's valve/motion.
 
 TOP := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST))/..)))
@@ -40,6 +41,11 @@ TEMPLATE := $(TOP)/data/valve/template.vtp
 # Pressure boundaries of the 3D run: empty means "inlet (tag 2): p_in, every outlet: p_out",
 # read from the surface stage's quality.json; a case.mk may give its own mapping.
 FSI_PRESSURE :=
+# The outlets' model: pressure (every outlet at p_AR,PUL, the thesis), resistance or rcr
+# (Windkessel), both at p_d = p_VEN,PUL with R_AR,PUL split over the outlets by OUTLET_SPLIT
+# (murray: R_k ~ A_k^(-3/2), or a JSON file of flow shares); pipeline/outlet_models.py.
+OUTLETS := pressure
+OUTLET_SPLIT := murray
 -include $(CASE_DIR)/case.mk
 
 # A run keeps going on a half-written output of a failed stage never: delete it.
@@ -126,9 +132,13 @@ $(RUN)/valve.vtp: $(RUN)/valve-closed.vtp $(TEMPLATE) $(RUN)/surface.vtp $(call 
 	$(BIN)/pulmo-valve-open --valve $< --template $(TEMPLATE) --artery $(RUN)/surface.vtp \
 	  $(call prm_flag,valve-open) -o $@
 
-# pressure_map: "inlet: p_in; outlet_1: p_out; ..." from the caps of the surface stage.
-PRESSURE_PY = python3 -c "import json,sys;c=json.load(open(sys.argv[1]))['caps'];print('; '.join(x['name']+(': p_in' if x['tag']==2 else ': p_out') for x in c))"
-pressure_map = $(if $(FSI_PRESSURE),$(FSI_PRESSURE),$$($(PRESSURE_PY) $(RUN)/surface.quality.json))
+# pressure_map: "inlet: p_in; outlet_1: p_out; ..." from the caps of the surface stage
+# (p_ven for modelled outlets); outlet_flags: their resistances or RCR values, from the cap
+# areas and the circulation's R_AR,PUL and C_AR,PUL.
+OUTLETS_PY = python3 $(TOP)/pipeline/outlet_models.py
+pressure_map = $(if $(FSI_PRESSURE),$(FSI_PRESSURE),$$($(OUTLETS_PY) pressure $(RUN)/surface.quality.json --outlets $(OUTLETS)))
+outlet_flags = $(if $(filter resistance rcr,$(OUTLETS)),--set "boundary conditions/$(OUTLETS)=$$($(OUTLETS_PY) $(OUTLETS) \
+  $(RUN)/surface.quality.json $(1) --split $(OUTLET_SPLIT))")
 
 # fsi_run(name, prm stage, folder): pulmo-fsi with the parameter file of <prm stage>.
 define fsi_run
@@ -137,7 +147,7 @@ $(3)/summary.json: $(RUN)/hex.vtu $(RUN)/valve.vtp $(RUN)/circulation/bc.csv $(c
 	rm -rf $(3)
 	$(MPIRUN) $(BIN)/pulmo-fsi --mesh $(RUN)/hex.vtu --valve $(RUN)/valve.vtp \
 	  --bc $(RUN)/circulation/bc.csv $(call prm_flag,$(2)) \
-	  --set "boundary conditions/pressure=$$(pressure_map)" \
+	  --set "boundary conditions/pressure=$$(pressure_map)" $$(call outlet_flags,$(RUN)/circulation/summary.json) \
 	  $(if $(filter fsi,$(1)),$(if $(VALVE),--set valve/motion=$(VALVE))) -o $(3)
 endef
 
@@ -190,7 +200,8 @@ sweep3d: $(RUN)/hex.vtu $(RUN)/valve.vtp
 	    --set valves/pulmonary/$$kv -o $$out/circulation; \
 	  $(MPIRUN) $(BIN)/pulmo-fsi --mesh $(RUN)/hex.vtu --valve $(RUN)/valve.vtp \
 	    --bc $$out/circulation/bc.csv $(call prm_flag,fsi-trial) \
-	    --set "boundary conditions/pressure=$(pressure_map)" --set valve/on-off=true \
+	    --set "boundary conditions/pressure=$(pressure_map)" $(call outlet_flags,$$out/circulation/summary.json) \
+	    --set valve/on-off=true \
 	    --set "valve/opening time=$$($(INVERSION_PY) $$out/circulation/summary.json opening_s)" \
 	    --set "valve/closing time=$$($(INVERSION_PY) $$out/circulation/summary.json closing_s)" \
 	    -o $$out/fsi; \

@@ -101,14 +101,25 @@ std::string convergence_line(const nlohmann::json& summary) {
                               n);
 }
 
-std::string flow_split_table(const std::vector<BoundaryMean>& boundaries) {
+// The boundary's outlet model as pulmo-fsi's summary.json gives it: resistance, RCR or none.
+std::string outlet_model(const nlohmann::json& summary, const std::string& name) {
+  const auto b = summary.find("boundaries");
+  if (b == summary.end() || !b->contains(name) || !(*b)[name].contains("model")) return "-";
+  const auto& m = (*b)[name]["model"];
+  if (m.value("kind", "") == "resistance") return fmt::format("R = {:.3g} Pa s/m<sup>3</sup>", m.value("R", 0.0));
+  return fmt::format("RCR: R<sub>p</sub> = {:.3g}, C = {:.3g} m<sup>3</sup>/Pa, R<sub>d</sub> = {:.3g}",
+                     m.value("Rp", 0.0), m.value("C", 0.0), m.value("Rd", 0.0));
+}
+
+std::string flow_split_table(const std::vector<BoundaryMean>& boundaries, const nlohmann::json& summary) {
   if (boundaries.empty()) return "";
   std::string h = "<table><tr><th>boundary</th><th>mean flow out [mL/s]</th><th>mean pressure [mmHg]</th>"
-                  "<th>share of the outflow</th></tr>\n";
+                  "<th>share of the outflow</th><th>outlet model</th></tr>\n";
   for (const auto& b : boundaries)
-    h += fmt::format("<tr><td>{} (tag {})</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td></tr>\n", html_escape(b.name),
-                     b.tag, 1e6 * b.flow, b.pressure / 133.322,
-                     b.tag >= 3 && std::isfinite(b.share) ? fmt::format("{:.1f} %", 100 * b.share) : std::string("-"));
+    h += fmt::format("<tr><td>{} (tag {})</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td><td>{}</td></tr>\n",
+                     html_escape(b.name), b.tag, 1e6 * b.flow, b.pressure / 133.322,
+                     b.tag >= 3 && std::isfinite(b.share) ? fmt::format("{:.1f} %", 100 * b.share) : std::string("-"),
+                     outlet_model(summary, b.name));
   return h + "</table>\n";
 }
 
@@ -117,7 +128,7 @@ std::string summary_section(const ReportInput& in) {
   std::string h = "<h2>Summary</h2>\n<h3>Valve events (as pulmo-fsi computed them, summary.json)</h3>\n";
   h += events_table(in.events);
   h += convergence_line(in.solver_summary);
-  h += "<h3>Flow split (means over the processed steps)</h3>\n" + flow_split_table(in.boundaries);
+  h += "<h3>Flow split (means over the processed steps)</h3>\n" + flow_split_table(in.boundaries, in.solver_summary);
   h += "<h3>Solver parameters that differ from pulmo-fsi's defaults</h3>\n";
   h += changed_parameters_table(in.solver_provenance);
   return h;

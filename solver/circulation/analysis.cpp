@@ -133,11 +133,14 @@ Classification classify(const RunResult& run, const BeatAnalysis* beat,
 }
 
 Table bc_table(const BeatSeries& beat) {
-  Table bc({"t", "p_in", "p_out"});
+  // p_ven: the pulmonary venous pressure, the distal pressure p_d of resistance and RCR
+  // outlets, which replace the arterial compartment (solver/fsi/README.md 'Outlet resistances').
+  Table bc({"t", "p_in", "p_out", "p_ven"});
   const auto& p_rv = beat["p_RV"];
   const auto& p_pa = beat["p_AR_PUL"];
+  const auto& p_pv = beat["p_VEN_PUL"];
   for (size_t k = 0; k < beat.t.size(); ++k)
-    bc.add_row({beat.t[k], p_rv[k] * pascal_per_mmhg, p_pa[k] * pascal_per_mmhg});
+    bc.add_row({beat.t[k], p_rv[k] * pascal_per_mmhg, p_pa[k] * pascal_per_mmhg, p_pv[k] * pascal_per_mmhg});
   return bc;
 }
 
@@ -187,6 +190,13 @@ nlohmann::json summary_json(const Setup& setup, const RunResult& run, const Beat
                   {"aortic_net_flow_per_beat_mL", beat.aortic_forward_volume},
                   {"pulmonary_net_flow_per_beat_mL", beat.pulmonary_forward_volume}};
   j["cardiac_output_L_per_min"] = beat.cardiac_output;
+  // The compartment that resistance and RCR outlets replace (pipeline/outlet_models.py splits it).
+  const Circuit& pul = setup.model.pulmonary;
+  const double ml_per_m3 = 1e6;
+  j["pulmonary_arterial"] = {{"R_AR_mmHg_s_per_mL", pul.R_AR},
+                             {"C_AR_mL_per_mmHg", pul.C_AR},
+                             {"R_AR_Pa_s_per_m3", pul.R_AR * pascal_per_mmhg * ml_per_m3},
+                             {"C_AR_m3_per_Pa", pul.C_AR / (pascal_per_mmhg * ml_per_m3)}};
   j["RV_end_diastolic_pressure_mmHg"] = beat.rv_edp;
   j["total_volume_mL"] = run.volume_initial;
   j["total_volume_relative_drift"] = run.volume_drift;

@@ -17,6 +17,9 @@ void declare_fsi_parameters(Parameters& prm) {
       .real("time/end time", 1e-3, "s", "time of the last step")
       .real("time/time step", 1e-4, "s", "dt (BDF1, thesis 4.1)", 1e-9, 10.0)
       .real("stabilisation/C_r", 30.0, "", "C_r = 60 * 2^(r-2) of tau_M (30 for Q1, thesis 2.5.1)", 0.0)
+      .real("stabilisation/tau time step", 0.0, "s",
+            "the dt of tau_M's rho^2/dt^2 term; 0: the time step (thesis 2.5.1). A fixed value makes the "
+            "stabilised operator independent of dt (time-step studies, solver/fsi/README.md)", 0.0)
       .boolean("stabilisation/supg pspg", true, "SUPG-PSPG VMS stabilisation (Q1-Q1 needs it)")
       .boolean("stabilisation/resistive term in tau_M", true,
                "include (R/eps)^2 delta^2 in tau_M as thesis 2.5.1 states")
@@ -44,6 +47,7 @@ kernels::FluidCoefficients fluid_coefficients(const Parameters& prm) {
   k.density = prm.get_real("physics/density");
   k.viscosity = prm.get_real("physics/viscosity");
   k.dt = prm.get_real("time/time step");
+  k.tau_dt = prm.get_real("stabilisation/tau time step");
   k.c_r = prm.get_real("stabilisation/C_r");
   k.symmetric_viscous = prm.get_text("physics/viscous term") == "symmetric";
   k.supg_pspg = prm.get_bool("stabilisation/supg pspg");

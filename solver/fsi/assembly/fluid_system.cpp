@@ -30,6 +30,9 @@ FluidSystem::FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, 
 }
 
 FluidSystem::~FluidSystem() {
+  MatDestroy(&coupled_);
+  MatDestroy(&outlet_fluxes_);
+  VecDestroy(&outlet_resistances_);
   MatDestroy(&matrix_);
   VecDestroy(&rhs_);
 }
@@ -70,7 +73,9 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
         fu[a] = prev.velocity(f.nodes[a]);
         fidx[a] = f.nodes[a];
       }
-      kernels::assemble_neumann_face(fx, fu, bcs_.pressure(f.tag, t), bcs_.face_treatment(f.tag), k.density, fs);
+      const auto extra = outlet_pressure_.find(f.tag);
+      const double p = bcs_.pressure(f.tag, t) + (extra == outlet_pressure_.end() ? 0.0 : extra->second);
+      kernels::assemble_neumann_face(fx, fu, p, bcs_.face_treatment(f.tag), k.density, fs);
       PULMO_PETSC(MatSetValuesBlockedLocal(matrix_, 4, fidx, 4, fidx, fs.matrix.data(), ADD_VALUES));
       for (int a = 0; a < 4; ++a)
         for (int i = 0; i < 4; ++i) b[4 * f.nodes[a] + i] += fs.rhs[4 * a + i];
@@ -94,6 +99,51 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
   PULMO_PETSC(VecSetValues(guess, nd, dirichlet_rows_.data(), values.data(), INSERT_VALUES));
   PULMO_PETSC(VecAssemblyBegin(guess));
   PULMO_PETSC(VecAssemblyEnd(guess));
+  if (!bcs_.modelled_outlets().empty() && coupled_dt_ != k.dt) build_outlet_coupling(k.dt);
+}
+
+void FluidSystem::build_outlet_coupling(double dt) {
+  const auto tags = bcs_.modelled_outlets();
+  const PetscInt m = static_cast<PetscInt>(tags.size());
+  if (!outlet_fluxes_) {
+    PetscInt n_local = 0;
+    PULMO_PETSC(MatGetLocalSize(matrix_, &n_local, nullptr));
+    PULMO_PETSC(MatCreateDense(dofs_.comm(), n_local, PETSC_DECIDE, PETSC_DETERMINE, m, nullptr, &outlet_fluxes_));
+    Vec b = dofs_.create_ghosted_vector();
+    for (PetscInt j = 0; j < m; ++j) {
+      add_into_ghosted(b, [&](PetscScalar* v) {
+        std::array<Vec3, 4> fx;
+        for (const auto& f : mesh_.faces) {
+          if (f.tag != tags[static_cast<size_t>(j)]) continue;
+          for (int a = 0; a < 4; ++a) fx[a] = mesh_.points[f.nodes[a]];
+          for (const auto& qp : kernels::quad_gauss_2x2()) {
+            const auto g = kernels::quad_geometry(fx, qp.xi[0], qp.xi[1]);
+            const double da = g.area_jac * qp.weight;
+            for (int a = 0; a < 4; ++a)
+              for (int i = 0; i < 3; ++i) v[4 * f.nodes[a] + i] += da * g.n[a] * g.normal[i];
+          }
+        }
+      });
+      zero_dirichlet_rows(b);
+      Vec column;
+      PULMO_PETSC(MatDenseGetColumnVecWrite(outlet_fluxes_, j, &column));
+      PULMO_PETSC(VecCopy(b, column));
+      PULMO_PETSC(MatDenseRestoreColumnVecWrite(outlet_fluxes_, j, &column));
+    }
+    VecDestroy(&b);
+    PULMO_PETSC(MatAssemblyBegin(outlet_fluxes_, MAT_FINAL_ASSEMBLY));
+    PULMO_PETSC(MatAssemblyEnd(outlet_fluxes_, MAT_FINAL_ASSEMBLY));
+    // Sequential and the same on every rank (MatCreateLRC's convention for a parallel A).
+    PULMO_PETSC(VecCreateSeq(PETSC_COMM_SELF, m, &outlet_resistances_));
+  }
+  for (PetscInt j = 0; j < m; ++j)
+    PULMO_PETSC(VecSetValue(outlet_resistances_, j, bcs_.boundary(tags[static_cast<size_t>(j)]).outlet.implicit_resistance(dt),
+                            INSERT_VALUES));
+  PULMO_PETSC(VecAssemblyBegin(outlet_resistances_));
+  PULMO_PETSC(VecAssemblyEnd(outlet_resistances_));
+  MatDestroy(&coupled_);
+  PULMO_PETSC(MatCreateLRC(matrix_, outlet_fluxes_, outlet_resistances_, nullptr, &coupled_));
+  coupled_dt_ = dt;
 }
 
 void FluidSystem::assemble_valve_velocity_rhs(Vec previous, const kernels::FluidCoefficients& k,

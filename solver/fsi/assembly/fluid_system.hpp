@@ -8,6 +8,10 @@
 // cell's 8 x 8 node blocks get their positions in PETSc's CSR value arrays once, and from
 // then on the element matrices of owned rows are added there directly (rows of ghost nodes
 // still go through MatSetValuesBlockedLocal and PETSc's stash). Same values, same order.
+// Resistance and RCR outlets (bc::OutletModel): their implicit part R Q couples every row
+// of an outlet face, R b b^T with b_i = int N_i n dA, which lies outside the mesh's pattern;
+// it stays out of it, as a low-rank term A + U diag(R) U^T (PETSc MATLRC, U's columns the
+// outlets' b): GMRES applies operator(), the preconditioner is built from matrix().
 #pragma once
 #include <petscmat.h>
 
@@ -43,6 +47,11 @@ class FluidSystem {
   // Sets the Dirichlet rows of v (this system's layout) to 0. Collective.
   void zero_dirichlet_rows(Vec v) const;
   Mat matrix() const { return matrix_; }
+  // The system's operator: matrix() plus the outlets' low-rank term when there are any.
+  Mat op() const { return coupled_ ? coupled_ : matrix_; }
+  // The pressures added to the modelled outlets' sources in the traction of the next
+  // assemble() (the RCR capacitors' explicit part), by tag.
+  void set_outlet_pressures(const std::map<int, double>& extra) { outlet_pressure_ = extra; }
   Vec rhs() const { return rhs_; }
 
   // Per boundary tag: flow rate int u.n [m^3/s] (positive out of the domain), mean
@@ -60,6 +69,13 @@ class FluidSystem {
   void add_cells(const dofs::GhostedArray& prev, const kernels::FluidCoefficients& k, const riis::ValveBand* band,
                  PetscScalar* b);
   void build_insertion_map();
+  // U (the modelled outlets' b vectors, Dirichlet rows zero) and the MATLRC operator for
+  // the time step dt; rebuilt only when dt changes.
+  void build_outlet_coupling(double dt);
+  Mat outlet_fluxes_ = nullptr, coupled_ = nullptr;
+  Vec outlet_resistances_ = nullptr;
+  double coupled_dt_ = 0;
+  std::map<int, double> outlet_pressure_;
   bool direct_insertion_ = true;
   // Per cell and node pair (a, b), row-major: the offset of the block's first column in
   // its row of the diagonal part (>= 0), of the off-diagonal part (-2 - offset), or -1

@@ -1,5 +1,8 @@
 #include "solver/fsi/bc/boundary_conditions.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <set>
 #include <sstream>
 
@@ -23,6 +26,12 @@ void declare_parameters(Parameters& prm) {
                  "inlet profile: fully developed for the face's shape (-Lap w = 1, w = 0 on the rim) or flat")
       .text("boundary conditions/velocity", "",
             "velocity boundaries 'name: ux, uy, uz; ...', expressions of x, y, z, t [m/s]")
+      .text("boundary conditions/resistance", "",
+            "resistance outlets 'name: R; ...' [Pa s/m^3] on pressure boundaries: p = p_d + R Q, p_d the "
+            "boundary's pressure source, Q its outflow (implicit)")
+      .text("boundary conditions/rcr", "",
+            "RCR (Windkessel) outlets 'name: Rp, C, Rd; ...' [Pa s/m^3, m^3/Pa, Pa s/m^3] on pressure boundaries: "
+            "p = p_d + Rp Q + P_C, C dP_C/dt = Q - P_C / Rd (implicit, BDF1)")
       .real("boundary conditions/backflow beta", 1.0, "",
             "backflow stabilisation coefficient beta on pressure boundaries (thesis 2.5.1)", 0.0, 10.0)
       .selection("boundary conditions/inlet treatment", "backflow", {"backflow", "tangential", "total pressure", "none"},
@@ -184,6 +193,7 @@ BoundaryConditions::BoundaryConditions(const Parameters& prm, const mesh::HexMes
     const auto [name, source] = split_entry(e, v_where);
     add(name, Kind::velocity, v_where).velocity.emplace(source, v_where + " of " + name);
   }
+  read_outlet_models(prm, mesh);
   for (int tag : mesh.tags())
     require_input(index_.count(tag),
                   fmt::format("{}: boundary '{}' (tag {}) has no condition in the parameter file (subsection "
@@ -208,6 +218,64 @@ BoundaryConditions::BoundaryConditions(const Parameters& prm, const mesh::HexMes
   // The inlet whose treatment 'inlet treatment' sets: named "inlet", else tag 2.
   for (const auto& b : boundaries_)
     if (b.name == "inlet" || (b.tag == tag_inlet && inlet_tag_ < 0)) inlet_tag_ = b.tag;
+}
+
+void BoundaryConditions::read_outlet_models(const Parameters& prm, const mesh::HexMesh& mesh) {
+  // name: numbers -> the pressure boundary's model; anything else names the bad entry.
+  const auto read = [&](const std::string& key, size_t count, auto set) {
+    const std::string where = "parameter 'boundary conditions/" + key + "'";
+    for (const auto& e : split(prm.get_text("boundary conditions/" + key), ';')) {
+      const auto [name, values] = split_entry(e, where);
+      const int tag = mesh.tag_of(name, where);
+      auto it = index_.count(tag) ? boundaries_.begin() + static_cast<std::ptrdiff_t>(index_.at(tag)) : boundaries_.end();
+      require_input(it != boundaries_.end() && it->kind == Kind::pressure,
+                    fmt::format("{}: '{}' is not a pressure boundary (its pressure source is the distal pressure p_d)",
+                                where, name));
+      require_input(it->outlet.kind == OutletModel::Kind::none,
+                    fmt::format("{}: boundary '{}' has both a resistance and an RCR model", where, name));
+      std::vector<double> v;
+      for (const auto& x : split(values, ',')) {
+        char* end = nullptr;
+        v.push_back(std::strtod(x.c_str(), &end));
+        require_input(end && *end == '\0' && std::isfinite(v.back()) && v.back() >= 0,
+                      fmt::format("{}: '{}' of boundary '{}' is not a number >= 0", where, x, name));
+      }
+      require_input(v.size() == count, fmt::format("{}: boundary '{}' needs {} value{} ('{}')", where, name, count,
+                                                   count > 1 ? "s" : "", values));
+      set(it->outlet, v);
+    }
+  };
+  read("resistance", 1, [](OutletModel& m, const std::vector<double>& v) {
+    m.kind = OutletModel::Kind::resistance;
+    m.r = v[0];
+  });
+  read("rcr", 3, [](OutletModel& m, const std::vector<double>& v) {
+    m.kind = OutletModel::Kind::rcr;
+    m.r_p = v[0];
+    m.c = v[1];
+    m.r_d = v[2];
+  });
+}
+
+std::vector<int> BoundaryConditions::modelled_outlets() const {
+  std::vector<int> tags;
+  for (const auto& b : boundaries_)
+    if (b.outlet.kind != OutletModel::Kind::none) tags.push_back(b.tag);
+  return tags;
+}
+
+double OutletModel::implicit_resistance(double dt) const {
+  if (kind == Kind::resistance) return r;
+  if (kind == Kind::rcr) return r_p + r_d * dt / (r_d * c + dt);
+  return 0;
+}
+
+double OutletModel::explicit_pressure(double dt, double capacitor_previous) const {
+  return kind == Kind::rcr ? r_d * c * capacitor_previous / (r_d * c + dt) : 0.0;
+}
+
+double OutletModel::capacitor_pressure(double dt, double capacitor_previous, double flow) const {
+  return kind == Kind::rcr ? (r_d * c * capacitor_previous + r_d * dt * flow) / (r_d * c + dt) : 0.0;
 }
 
 const Boundary& BoundaryConditions::boundary(int tag) const {

@@ -8,6 +8,11 @@
 //             domain (column, number or expression), profile flat or fully developed for
 //             the face's own shape (-Lap w = 1 on the face, w = 0 on its rim)
 //   velocity  = inlet: 0, 0, 0.1*sin(pi*t)  velocity expressions of x, y, z, t [m/s]
+//   resistance = outlet_1: 1.2e8; ...       a pressure boundary's distal resistance R [Pa s/m^3]:
+//             p = p_d(t) + R Q, p_d its pressure source, Q = int u.n out of the domain
+//   rcr       = outlet_1: Rp, C, Rd; ...    a pressure boundary's Windkessel [Pa s/m^3, m^3/Pa,
+//             Pa s/m^3]: p = p_d + Rp Q + P_C, C dP_C/dt = Q - P_C / Rd (solver/fsi/README.md
+//             'Outlet resistances')
 // Boundaries are named by BoundaryNames or by tag number; every tag of the mesh needs
 // exactly one condition. Pressure boundaries are the Neumann ones (backflow stabilised).
 #pragma once
@@ -27,6 +32,19 @@ void declare_parameters(Parameters& prm);
 
 enum class Kind { wall, pressure, flow, velocity };
 
+// The distal model of a pressure outlet. Both act implicitly (FluidSystem adds R b b^T,
+// b_i = int N_i n dA, as a low-rank term); BDF1 for the capacitor, consistent with the
+// fluid's scheme: P_C^n = (Rd C P_C^{n-1} + Rd dt Q^n) / (Rd C + dt), so that
+// p^n = p_d + implicit_resistance(dt) Q^n + explicit_pressure(dt, P_C^{n-1}).
+struct OutletModel {
+  enum class Kind { none, resistance, rcr } kind = Kind::none;
+  double r = 0;                  // resistance [Pa s/m^3]
+  double r_p = 0, c = 0, r_d = 0;  // RCR: proximal [Pa s/m^3], compliance [m^3/Pa], distal [Pa s/m^3]
+  double implicit_resistance(double dt) const;
+  double explicit_pressure(double dt, double capacitor_previous) const;
+  double capacitor_pressure(double dt, double capacitor_previous, double flow) const;  // P_C^n [Pa]
+};
+
 struct Boundary {
   int tag = 0;
   std::string name;
@@ -38,6 +56,7 @@ struct Boundary {
   Vec3 mean_normal{0, 0, 0};                     // outward, unit
   double area = 0;                               // [m^2]
   Vec3 centroid{0, 0, 0};                        // [m]
+  OutletModel outlet;                            // Kind::pressure only
 };
 
 class BoundaryConditions {
@@ -55,12 +74,15 @@ class BoundaryConditions {
   const std::map<GlobalIndex, int>& dirichlet_nodes() const { return dirichlet_; }
   Vec3 dirichlet_velocity(GlobalIndex input_node, const Vec3& x, double t) const;
   double backflow_beta() const { return beta_; }
+  // The pressure boundaries with a resistance or RCR model, by tag.
+  std::vector<int> modelled_outlets() const;
   // What the pressure boundary `tag` adds for the flow entering through it: the inlet (the
   // boundary named "inlet", else tag 2) gets 'boundary conditions/inlet treatment', every
   // other one the thesis's backflow stabilisation with 'backflow beta'.
   kernels::FaceTreatment face_treatment(int tag) const;
 
  private:
+  void read_outlet_models(const Parameters& prm, const mesh::HexMesh& mesh);
   std::vector<Boundary> boundaries_;
   std::map<int, size_t> index_;
   std::map<GlobalIndex, int> dirichlet_;

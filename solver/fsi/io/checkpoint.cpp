@@ -71,7 +71,7 @@ void write_checkpoint(MPI_Comm comm, const std::string& folder, const mesh::Loca
     }
     write_dataset(file, "/velocity", u, n, 3);
     write_dataset(file, "/pressure", p, n, 1);
-    const std::vector<double> scalars = {s.t,
+    std::vector<double> scalars = {s.t,
                                          s.dt,
                                          s.t0,
                                          static_cast<double>(s.step),
@@ -81,6 +81,7 @@ void write_checkpoint(MPI_Comm comm, const std::string& folder, const mesh::Loca
                                          static_cast<double>(s.outputs_written),
                                          static_cast<double>(s.n_nodes),
                                          static_cast<double>(s.n_cells)};
+    scalars.insert(scalars.end(), s.outlet_capacitors.begin(), s.outlet_capacitors.end());
     write_dataset(file, "/state", scalars, scalars.size(), 1);
     H5Fclose(file);
     out.commit();
@@ -107,6 +108,7 @@ CheckpointState read_checkpoint(const std::string& folder, const mesh::LocalMesh
   s.outputs_written = static_cast<long>(st[7]);
   s.n_nodes = static_cast<long>(st[8]);
   s.n_cells = static_cast<long>(st[9]);
+  s.outlet_capacitors.assign(st.begin() + 10, st.end());
   require_input(s.n_nodes == mesh.n_global_nodes,
                 fmt::format("'{}': the checkpoint has {} nodes but the mesh has {}; restart with the same mesh",
                             path, s.n_nodes, mesh.n_global_nodes));

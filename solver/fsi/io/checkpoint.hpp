@@ -6,6 +6,7 @@
 #include <petscvec.h>
 
 #include <string>
+#include <vector>
 
 #include "solver/fsi/mesh/partition.hpp"
 
@@ -17,6 +18,9 @@ struct CheckpointState {
   double c = 0, dc_dt = 0, c_previous = 0;
   long outputs_written = 0;
   long n_nodes = 0, n_cells = 0;
+  // The RCR outlets' capacitor pressures P_C [Pa], in tag order (after the ten scalars of
+  // /state, so that a checkpoint without RCR outlets reads as before).
+  std::vector<double> outlet_capacitors;
 };
 
 // Collective. Writes `folder`/state.h5 (folder created).

@@ -40,7 +40,8 @@ using V8 = Eigen::Matrix<double, 8, 1>;
 double tau_m(const FluidCoefficients& k, const Vec3& w, const Mat3& metric, double sigma) {
   const double rho = k.density, mu = k.viscosity;
   const double g_contract = (metric.array() * metric.array()).sum();  // G:G
-  const double s = rho * rho / (k.dt * k.dt) + rho * rho * w.dot(metric * w) +
+  const double dt = k.tau_dt > 0 ? k.tau_dt : k.dt;
+  const double s = rho * rho / (dt * dt) + rho * rho * w.dot(metric * w) +
                    k.c_r * mu * mu * g_contract + sigma * sigma;
   return 1.0 / std::sqrt(s);
 }

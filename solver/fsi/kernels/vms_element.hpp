@@ -22,6 +22,7 @@ struct FluidCoefficients {
   double density = 1060;     // rho [kg/m^3]
   double viscosity = 3.5e-3;  // mu [Pa s]
   double dt = 1e-4;           // [s]
+  double tau_dt = 0;          // [s] the time scale of tau_M's rho/dt term; 0: dt (thesis)
   double c_r = 30;            // C_r = 60 * 2^(r-2) for r = 1
   bool symmetric_viscous = true;  // mu (grad u + grad u^T) : grad v, else mu grad u : grad v
   bool supg_pspg = true;

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "solver/fsi/petsc_check.hpp"
+#include "solver/fsi/solve/low_rank_pc.hpp"
 
 namespace pulmo::fsi::solve {
 
@@ -50,6 +51,9 @@ void declare_parameters(Parameters& prm) {
       .boolean("linear solver/direct matrix insertion", true,
                "add element matrices straight into PETSc's CSR arrays at positions found once (the pattern is "
                "fixed); false: MatSetValuesBlockedLocal for every cell (same values, slower)")
+      .boolean("linear solver/outlet correction", true,
+               "with resistance or RCR outlets, correct the SIMPLE preconditioner for their low-rank term by "
+               "Woodbury's identity (solve/low_rank_pc.hpp); false: GMRES meets that term unpreconditioned")
       .boolean("linear solver/fail on no convergence", true,
                "a step whose solve stops short is solved again once with a rebuilt preconditioner; if that stops "
                "short too, true: stop with exit 3, the last good state checkpointed and the likely cause named; "
@@ -109,7 +113,8 @@ void insert_petsc_options(const Parameters& prm, const std::string& command_line
     insert_unless_set(name, value);
 }
 
-LinearSolver::LinearSolver(const dofs::DofMap& dofs, const Parameters&) {
+LinearSolver::LinearSolver(const dofs::DofMap& dofs, const Parameters& prm)
+    : outlet_correction_(prm.get_bool("linear solver/outlet correction")) {
   PULMO_PETSC(KSPCreate(dofs.comm(), &ksp_));
   dofs.field_index_sets(velocity_, pressure_);
 }
@@ -120,16 +125,16 @@ LinearSolver::~LinearSolver() {
   ISDestroy(&pressure_);
 }
 
-LinearSolver::Result LinearSolver::solve(Mat a, Vec b, Vec x, bool rebuild_preconditioner,
+LinearSolver::Result LinearSolver::solve(Mat op, Mat pmat, Vec b, Vec x, bool rebuild_preconditioner,
                                         double relative_tolerance) {
   Result r;
   double t0 = MPI_Wtime();
   // Reuse keeps the PC (and inside it the fieldsplit sub-matrices, selfp and BoomerAMG)
-  // built from an earlier matrix; GMRES itself always applies the current matrix `a`,
+  // built from an earlier matrix; GMRES itself always applies the current operator `op`,
   // so the solution still meets the tolerance of this step's system.
   const bool rebuild = rebuild_preconditioner || !configured_;
   PULMO_PETSC(KSPSetReusePreconditioner(ksp_, rebuild ? PETSC_FALSE : PETSC_TRUE));
-  PULMO_PETSC(KSPSetOperators(ksp_, a, a));
+  PULMO_PETSC(KSPSetOperators(ksp_, op, pmat));
   if (!configured_) {
     PULMO_PETSC(KSPSetInitialGuessNonzero(ksp_, PETSC_TRUE));
     PULMO_PETSC(KSPSetFromOptions(ksp_));
@@ -141,6 +146,13 @@ LinearSolver::Result LinearSolver::solve(Mat a, Vec b, Vec x, bool rebuild_preco
     if (fieldsplit) {
       PULMO_PETSC(PCFieldSplitSetIS(pc, "0", velocity_));
       PULMO_PETSC(PCFieldSplitSetIS(pc, "1", pressure_));
+    }
+    // Resistance or RCR outlets: their low-rank term gets Woodbury's correction.
+    PetscBool low_rank = PETSC_FALSE;
+    PULMO_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(op), MATLRC, &low_rank));
+    if (low_rank && outlet_correction_) {
+      wrap_low_rank_preconditioner(ksp_, op);
+      PULMO_PETSC(KSPSetOperators(ksp_, op, pmat));
     }
     configured_ = true;
   }

@@ -35,16 +35,18 @@ class LinearSolver {
     double setup_s = 0, solve_s = 0;
     bool preconditioner_rebuilt = false;
   };
-  // Solves A x = b with x as the initial guess. Collective. With
+  // Solves op x = b with x as the initial guess, the preconditioner built from `pmat`
+  // (op = pmat, or pmat plus the outlets' low-rank term). Collective. With
   // rebuild_preconditioner = false the preconditioner of an earlier call is reused (the
   // first call always builds it). relative_tolerance > 0 replaces the configured one for
   // this solve only.
-  Result solve(Mat a, Vec b, Vec x, bool rebuild_preconditioner = true, double relative_tolerance = 0);
+  Result solve(Mat op, Mat pmat, Vec b, Vec x, bool rebuild_preconditioner = true, double relative_tolerance = 0);
 
  private:
   KSP ksp_ = nullptr;
   IS velocity_ = nullptr, pressure_ = nullptr;
   bool configured_ = false;
+  bool outlet_correction_ = true;  // Woodbury's correction for a MATLRC operator
 };
 
 }  // namespace pulmo::fsi::solve

@@ -53,6 +53,8 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   // 1. Boundary conditions first: a bad parameter file should fail before partitioning.
   bcs_ = std::make_unique<bc::BoundaryConditions>(prm, mesh_, in.bc_table, t0_, t_last);
   upstream_tag_ = upstream_boundary(mesh_, *bcs_);
+  for (int tag : bcs_->modelled_outlets())
+    if (bcs_->boundary(tag).outlet.kind == bc::OutletModel::Kind::rcr) capacitor_[tag] = 0.0;  // starts at p_d
   // 2. Partition and local view, dofs.
   const auto part = mesh::partition_cells(comm, mesh_);
   local_ = mesh::distribute(comm, mesh_, part);
@@ -94,6 +96,12 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
     require_input(s.step < n_steps_, fmt::format("--restart {}: the checkpoint is at step {} (t = {} s), already at "
                                                  "or past the end time",
                                                  in.restart_folder, s.step, s.t));
+    require_input(s.outlet_capacitors.size() == capacitor_.size(),
+                  fmt::format("--restart {}: the checkpoint holds {} RCR capacitor pressure(s) but the parameters "
+                              "declare {} RCR outlet(s) ('boundary conditions/rcr')",
+                              in.restart_folder, s.outlet_capacitors.size(), capacitor_.size()));
+    size_t k = 0;
+    for (auto& [tag, pc] : capacitor_) pc = s.outlet_capacitors[k++];
     step_ = s.step;
     t_ = s.t;
     valve_.c = s.c;
@@ -318,7 +326,7 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previ
     const double t0 = MPI_Wtime();
     system_->assemble_valve_velocity_rhs(x_prev_, coefficients_, *band_, b1_);
     assembly_s += MPI_Wtime() - t0;
-    r1 = solver_->solve(system_->matrix(), b1_, x1_, false, prm_.get_real("valve/velocity solve tolerance"));
+    r1 = solver_->solve(system_->op(), system_->matrix(), b1_, x1_, false, prm_.get_real("valve/velocity solve tolerance"));
     system_->zero_dirichlet_rows(x1_);  // a loose solve need not leave them at b1's 0
     f.fluid_per_velocity = valve_integrals(x1_).fluid;
   }
@@ -395,6 +403,7 @@ io::CheckpointState Simulation::checkpoint_state() const {
   s.outputs_written = outputs_written_;
   s.n_nodes = mesh_.n_nodes();
   s.n_cells = mesh_.n_cells();
+  for (const auto& [tag, pc] : capacitor_) s.outlet_capacitors.push_back(pc);
   return s;
 }
 
@@ -443,6 +452,9 @@ std::vector<std::string> Simulation::monitor_columns(const RunSettings& run) con
   std::vector<std::string> columns = {"t", "c", "dc_dt"};
   for (const auto& b : bcs_->boundaries()) columns.push_back("Q_" + b.name);
   for (const auto& b : bcs_->boundaries()) columns.push_back("p_" + b.name);
+  for (const auto& b : bcs_->boundaries())
+    if (b.kind == bc::Kind::pressure && b.tag != upstream_tag_) columns.push_back("share_" + b.name);
+  for (const auto& [tag, pc] : capacitor_) columns.push_back("pC_" + bcs_->boundary(tag).name);
   columns.push_back("u_max");
   columns.push_back("dp_in_out");
   for (const char* c : {"krylov_its", "converged", "step_s", "assembly_s", "level_set_s", "pc_setup_s", "solve_s",
@@ -477,9 +489,10 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
   PULMO_PETSC(VecCopy(x_, x_prev_));
   if (run.extrapolate && have_older_) PULMO_PETSC(VecAXPBY(x_, -1.0, 2.0, x_older_));  // 2 x^n - x^(n-1)
   const double t1 = MPI_Wtime();
+  system_->set_outlet_pressures(outlet_explicit_pressures());
   system_->assemble(t, x_prev_, coefficients_, band_->empty() ? nullptr : band_.get(), x_);
   st.assembly = MPI_Wtime() - t1;
-  auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, preconditioner_due(n, totals.last_its));
+  auto r = solver_->solve(system_->op(), system_->matrix(), system_->rhs(), x_, preconditioner_due(n, totals.last_its));
   st.setup = r.setup_s;
   st.solve = r.solve_s;
   if (!r.converged) r = retry_solve(n, t, r, st, totals);
@@ -516,7 +529,7 @@ solve::LinearSolver::Result Simulation::retry_solve(long n, double t, const solv
                "preconditioner and solving again from the previous step's solution",
                n, t, first.reason, first.iterations);
   PULMO_PETSC(VecCopy(x_prev_, x_));
-  auto r = solver_->solve(system_->matrix(), system_->rhs(), x_, true);
+  auto r = solver_->solve(system_->op(), system_->matrix(), system_->rhs(), x_, true);
   st.setup += r.setup_s;
   st.solve += r.solve_s;
   r.iterations += first.iterations;
@@ -579,12 +592,35 @@ std::map<int, assembly::FluidSystem::BoundaryMeasures> Simulation::measure_bound
       }
     totals.last_jump = measures.at(upstream_tag_).mean_pressure - (area > 0 ? down / area : 0.0);
   }
-  for (const auto& b : bcs_->boundaries())
-    totals.last_boundaries[b.name] = {{"flow_rate", measures.at(b.tag).flow_rate},
-                                      {"mean_pressure", measures.at(b.tag).mean_pressure},
-                                      {"inflow_area_fraction", measures.at(b.tag).inflow_area /
-                                                                   std::max(measures.at(b.tag).area, 1e-300)}};
+  for (const auto& b : bcs_->boundaries()) {
+    auto& j = totals.last_boundaries[b.name];
+    j = {{"flow_rate", measures.at(b.tag).flow_rate},
+         {"mean_pressure", measures.at(b.tag).mean_pressure},
+         {"inflow_area_fraction", measures.at(b.tag).inflow_area / std::max(measures.at(b.tag).area, 1e-300)}};
+    if (b.kind == bc::Kind::pressure && b.tag != upstream_tag_) j["inflow_share"] = inflow_share(measures, b.tag);
+    if (b.outlet.kind == bc::OutletModel::Kind::resistance) j["model"] = {{"kind", "resistance"}, {"R", b.outlet.r}};
+    if (b.outlet.kind == bc::OutletModel::Kind::rcr)
+      j["model"] = {{"kind", "rcr"}, {"Rp", b.outlet.r_p}, {"C", b.outlet.c}, {"Rd", b.outlet.r_d},
+                    {"capacitor_pressure", capacitor_.at(b.tag)}};
+  }
   return measures;
+}
+
+double Simulation::inflow_share(const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures,
+                                int tag) const {
+  const double inflow = upstream_tag_ >= 0 ? -measures.at(upstream_tag_).flow_rate : 0.0;
+  return inflow != 0 ? measures.at(tag).flow_rate / inflow : 0.0;
+}
+
+std::map<int, double> Simulation::outlet_explicit_pressures() const {
+  std::map<int, double> p;
+  for (const auto& [tag, pc] : capacitor_) p[tag] = bcs_->boundary(tag).outlet.explicit_pressure(dt_, pc);
+  return p;
+}
+
+void Simulation::advance_outlets(const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures) {
+  // The same BDF1 step as the fluid's, with the flow the implicit term saw (the accepted Q^n).
+  for (auto& [tag, pc] : capacitor_) pc = bcs_->boundary(tag).outlet.capacitor_pressure(dt_, pc, measures.at(tag).flow_rate);
 }
 
 void Simulation::write_step_outputs(const RunSettings& run, long n, double t) {
@@ -604,6 +640,9 @@ void Simulation::write_monitor_row(const RunSettings& run, const std::vector<std
   std::vector<double> row = {t, valve_.c, valve_.dc_dt};
   for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).flow_rate);
   for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).mean_pressure);
+  for (const auto& b : bcs_->boundaries())
+    if (b.kind == bc::Kind::pressure && b.tag != upstream_tag_) row.push_back(inflow_share(measures, b.tag));
+  for (const auto& [tag, pc] : capacitor_) row.push_back(pc);
   row.push_back(max_velocity_);
   row.push_back(series_.jump.back());
   row.insert(row.end(), {static_cast<double>(r.iterations), r.converged ? 1.0 : 0.0, st.total, st.assembly,
@@ -650,6 +689,7 @@ void Simulation::run_step(const RunSettings& run, const std::vector<std::string>
   check_convergence(run, r, n, t, t_prev, before, totals);
   t1 = MPI_Wtime();
   const auto measures = measure_boundaries(totals);
+  advance_outlets(measures);
   series_.t.push_back(t);
   series_.c.push_back(valve_.c);
   series_.jump.push_back(totals.last_jump);

@@ -152,6 +152,12 @@ class Simulation {
   bool have_older_ = false;    // false on a run's first step and after a checkpoint
   riis::ValveState valve_;
   std::map<int, assembly::FluidSystem::BoundaryMeasures> last_measures_;  // of the last accepted step
+  // RCR outlets: the capacitor pressure P_C above p_d [Pa] after the last accepted step, by tag.
+  std::map<int, double> capacitor_;
+  std::map<int, double> outlet_explicit_pressures() const;
+  void advance_outlets(const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures);
+  // The share of the inflow (the upstream boundary's) leaving through `tag`.
+  double inflow_share(const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures, int tag) const;
   // c(t) and the inlet-outlet pressure difference of every step (and the start), for the events.
   struct ValveSeries {
     std::vector<double> t, c, jump;

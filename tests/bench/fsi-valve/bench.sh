@@ -28,7 +28,7 @@ for f in "$inputs/hex.vtu" "$inputs/valve.vtp" "$prm" "$build/bin/pulmo-fsi"; do
 done
 mkdir -p "$work"
 dt=$(prm_value "time/time step")
-pressure=$(python3 -c "import json,sys;c=json.load(open(sys.argv[1]))['caps'];print('; '.join(x['name']+(': p_in' if x['tag']==2 else ': p_out') for x in c))" "$inputs/surface.quality.json")
+pressure=$(python3 "$src/pipeline/outlet_models.py" pressure "$inputs/surface.quality.json")
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 fsi() {
   local out=$1; shift

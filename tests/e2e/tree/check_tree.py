@@ -72,6 +72,14 @@ last = rows[-1]
 check(float(last["c"]) > 0.05, "valve opening c = %.3f at %.3f s (> 0.05)" % (float(last["c"]), float(last["t"])))
 outflows = [float(last["Q_outlet_%d" % k]) for k in range(1, len(names))]
 check(min(outflows) > 0, "flow leaves through all %d outlets (smallest %.3g m^3/s)" % (len(outflows), min(outflows)))
+summary = load("fsi/summary.json")
+models = [summary["boundaries"]["outlet_%d" % k].get("model", {}) for k in range(1, len(names))]
+check(all(m.get("kind") == "resistance" and m.get("R", 0) > 0 for m in models),
+      "fsi: all %d outlets are Murray resistance outlets (data/cases/tree/case.mk)" % len(models))
+r = [m.get("R", 0) for m in models]
+areas_now = {c["name"]: c["area_m2"] for c in caps}
+murray = [(areas_now["outlet_%d" % (k + 1)] / areas_now["outlet_1"]) ** -1.5 for k in range(len(r))]
+check(max(abs(x / r[0] / y - 1) for x, y in zip(r, murray)) < 1e-4, "R_k / R_1 = (A_k / A_1)^(-3/2) on every outlet")
 q_in = float(last["Q_inlet"])
 imbalance = abs(q_in + sum(outflows) + float(last["Q_wall"])) / abs(q_in)
 check(imbalance < 0.02, "mass balance: inflow - outflow %.2g of the inflow (< 2 %%)" % imbalance)

@@ -9,6 +9,9 @@
 //    c(t) agrees to 1e-6 on 1, 2 and 3 ranks; a restart from a checkpoint in the middle of
 //    the opening continues c(t) to 1e-8 on the same ranks and to 1e-6 on another count,
 //    and keeps the events of the steps before it.
+//  - an RCR outlet (its low-rank implicit term over ranks, its capacitor in the
+//    checkpoint): 1, 2 and 3 ranks agree to 1e-6; a restart continues to 1e-8 on the same
+//    ranks and 1e-6 on another count, the capacitor pressure included.
 // Fields are compared in mesh input order from the checkpoints (checkpoint/state.h5).
 #include <gtest/gtest.h>
 
@@ -62,13 +65,19 @@ std::string folder() {
   return d;
 }
 
-std::string prm(double end) {
+// `outlet`: an extra line of 'boundary conditions' (an RCR outlet), or empty.
+std::string prm(double end, const std::string& outlet = "") {
   std::string s = prm_text;
   s.replace(s.find("END"), 3, std::to_string(end));
-  const std::string path = folder() + "/fsi-" + std::to_string(static_cast<int>(std::lround(end * 1000))) + ".prm";
+  if (!outlet.empty()) s.replace(s.find("  set pressure = inlet"), 0, "  " + outlet + "\n");
+  const std::string path = folder() + "/fsi-" + std::to_string(static_cast<int>(std::lround(end * 1000))) +
+                           (outlet.empty() ? "" : "-rcr") + ".prm";
   write_file(path, s);
   return path;
 }
+
+// The RCR outlet of the outlet tests: Rd C = 0.1 s, so its capacitor charges over the run.
+const std::string rcr_outlet = "set rcr = outlet: 1e5, 1e-7, 1e6";
 
 std::string mesh() {
   const std::string path = folder() + "/pipe.vtu";
@@ -82,9 +91,11 @@ std::string mesh() {
   return path;
 }
 
-void run_fsi(int ranks, const std::string& out, double end, const std::string& extra = "") {
+void run_fsi(int ranks, const std::string& out, double end, const std::string& extra = "",
+             const std::string& outlet = "") {
   const std::string cmd = std::string(PULMO_MPIRUN) + " --oversubscribe -np " + std::to_string(ranks) + " " +
-                          pulmo_fsi() + " --mesh " + mesh() + " --prm " + prm(end) + " -o " + out + " -q " + extra;
+                          pulmo_fsi() + " --mesh " + mesh() + " --prm " + prm(end, outlet) + " -o " + out + " -q " +
+                          extra;
   const auto r = run_command(cmd, out + ".log");
   ASSERT_EQ(r.code, 0) << cmd << "\n" << r.output;
 }
@@ -250,4 +261,35 @@ TEST(FsiMpi, FullFsiRestartInTheMiddleOfTheOpening) {
   ASSERT_EQ(full_events.size(), restarted.size());
   ASSERT_GT(full_events.size(), 0u);
   EXPECT_NEAR(full_events[0]["start"].get<double>(), restarted[0]["start"].get<double>(), 1e-12);
+}
+
+TEST(FsiMpi, RcrOutletAgreesOverRanksAndRestarts) {
+  const std::string base = folder() + "/rcr-np1";
+  run_fsi(1, base, 0.02, "", rcr_outlet);
+  const auto pc = column(base, "pC_outlet");
+  std::printf("rcr: capacitor pressure %.4g Pa at the end\n", pc.back());
+  EXPECT_GT(std::abs(pc.back()), 1e-3);
+  for (int np : {2, 3}) {
+    const std::string out = folder() + "/rcr-np" + std::to_string(np);
+    run_fsi(np, out, 0.02, "", rcr_outlet);
+    const double d = relative_difference(out, base, "/velocity");
+    const double dp = largest_difference(column(out, "pC_outlet"), pc) / std::abs(pc.back());
+    std::printf("rcr: %d ranks vs 1: velocity %.3g, capacitor %.3g (relative)\n", np, d, dp);
+    EXPECT_LT(d, 1e-6);
+    EXPECT_LT(dp, 1e-6);
+  }
+  const std::string first = folder() + "/rcr-first";
+  run_fsi(1, first, 0.01, "", rcr_outlet);
+  const std::string second = folder() + "/rcr-second", other = folder() + "/rcr-second-np2";
+  run_fsi(1, second, 0.02, "--restart " + first, rcr_outlet);
+  run_fsi(2, other, 0.02, "--restart " + first, rcr_outlet);
+  const double same = relative_difference(second, base, "/velocity"), across = relative_difference(other, base, "/velocity");
+  const double pc_same = largest_difference(column(second, "pC_outlet"), pc) / std::abs(pc.back());
+  const double pc_across = largest_difference(column(other, "pC_outlet"), pc) / std::abs(pc.back());
+  std::printf("rcr restart: velocity same ranks %.3g, 2 ranks %.3g; capacitor %.3g, %.3g (relative)\n", same, across,
+              pc_same, pc_across);
+  EXPECT_LT(same, 1e-8);
+  EXPECT_LT(across, 1e-6);
+  EXPECT_LT(pc_same, 1e-8);
+  EXPECT_LT(pc_across, 1e-6);
 }

@@ -42,7 +42,7 @@ if "$exe" --preset regazzoni2020 --set time/dt=1e-3 --set time/beats=1 -o "$out"
   for f in bc.csv circulation.csv summary.json pressures.png circulation.used.prm circulation.provenance.json; do
     [ -s "$out/$f" ] || { echo "FAIL: missing $f"; fail=1; }
   done
-  head -1 "$out/bc.csv" | grep -q '^t,p_in,p_out$' || { echo "FAIL: bc.csv header $(head -1 "$out/bc.csv")"; fail=1; }
+  head -1 "$out/bc.csv" | grep -q '^t,p_in,p_out,p_ven$' || { echo "FAIL: bc.csv header $(head -1 "$out/bc.csv")"; fail=1; }
   rows=$(($(wc -l < "$out/bc.csv") - 1))
   [ "$rows" -eq 801 ] || { echo "FAIL: bc.csv has $rows rows, expected 801"; fail=1; }
   # The used.prm reproduces the run.

@@ -49,11 +49,12 @@ TEST(CirculationAnalysis, InversionsAndStatistics) {
 TEST(CirculationAnalysis, BcTableIsOneBeatInPascal) {
   const BeatSeries b = synthetic_beat(0.8, 800);
   const Table bc = bc_table(b);
-  EXPECT_EQ(bc.columns(), (std::vector<std::string>{"t", "p_in", "p_out"}));
+  EXPECT_EQ(bc.columns(), (std::vector<std::string>{"t", "p_in", "p_out", "p_ven"}));
   EXPECT_EQ(bc.rows(), 801u);
   EXPECT_EQ(bc.column("t").front(), 0.0);
   EXPECT_NEAR(bc.column("t").back(), 0.8, 1e-15);
   EXPECT_NEAR(bc.column("p_out")[5], 15 * 133.322, 1e-9);
+  EXPECT_NEAR(bc.column("p_ven")[5], b["p_VEN_PUL"][5] * 133.322, 1e-9);  // the distal pressure of modelled outlets
   EXPECT_NO_THROW(schema::check_bc_table(bc));
   const Table c = circulation_table(b, 7);
   EXPECT_EQ(c.columns().size(), 21u);  // t, 12 states, 8 algebraic

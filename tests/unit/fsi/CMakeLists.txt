@@ -28,6 +28,11 @@ if(TARGET pulmo-surface AND TARGET pulmo-tetmesh AND TARGET pulmo-tet2hex)
   pulmo_add_test(NAME unit.fsi.womersley SOURCES womersley_test.cpp LIBS pulmo_fsi_testsupport
     LABELS unit TIMEOUT 900)
   add_dependencies(unit.fsi.womersley pulmo-surface pulmo-tetmesh pulmo-tet2hex pulmo-fsi)
+  # Two resistance outlets on a Y meshed by Pulmo's stages: the split against the network.
+  pulmo_add_test(NAME unit.fsi.outlets_y SOURCES outlets_y_test.cpp LIBS pulmo_fsi_testsupport
+    LABELS unit TIMEOUT 600)
+  target_compile_definitions(unit.fsi.outlets_y PRIVATE PULMO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(unit.fsi.outlets_y pulmo-tetmesh pulmo-tet2hex pulmo-fsi)
 endif()
 
 # Writes test pipes for bench.sh and scripts (not a pipeline stage).
@@ -44,3 +49,5 @@ if(PULMO_FSI_WITH_VALVE AND EXISTS ${PROJECT_SOURCE_DIR}/solver/fsi/valve/CMakeL
   target_link_libraries(fsi-disc-valve PRIVATE pulmo_fsi_testsupport)
   pulmo_set_warnings(fsi-disc-valve)
 endif()
+# Resistance and RCR outlets on a pipe against their analytic flow and time constant.
+pulmo_add_test(NAME unit.fsi.outlets SOURCES outlets_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 300)

@@ -23,7 +23,8 @@
 // is shown to lose more than 30 % of the mean flow. PULMO_FSI_LONG (make validate):
 // alpha = 4 (T/160) and 10 (T/60) on a 0.5 mm surface edge, on 2 ranks (5 % and 5 degrees
 // at alpha 10), and a
-// time-step study T/20 ... T/160 against T/640 on the coarse mesh for BDF1's first order.
+// time-step study T/20 ... T/160 against T/640 on the coarse mesh for BDF1's first order
+// (tau_M's time scale fixed at T/40 there, so that the spatial operator is the same).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -139,13 +140,16 @@ struct Errors {
 };
 
 // Runs `periods` periods at `steps_per_period`; the fit and errors over the last period.
-Errors run_womersley(double edge, double alpha, int steps_per_period, int periods, const std::string& treatment) {
+Errors run_womersley(double edge, double alpha, int steps_per_period, int periods, const std::string& treatment,
+                     int tau_steps_per_period = 0) {
   const auto& p = pipe(edge);
   const double r = p.effective_radius(), w = omega_for(alpha, r), period = 2 * M_PI / w;
-  const std::string run = p.folder + fmt::format("/run-a{:g}-n{}-{}", alpha, steps_per_period, treatment.substr(0, 4));
+  const std::string run = p.folder + fmt::format("/run-a{:g}-n{}-{}{}", alpha, steps_per_period, treatment.substr(0, 4),
+                                                 tau_steps_per_period ? fmt::format("-tau{}", tau_steps_per_period) : "");
+  const double tau_dt = tau_steps_per_period ? period / tau_steps_per_period : 0.0;
   nlohmann::json summary;
   run_pulmo_fsi(p.hex_file,
-                {"physics/density=" + std::to_string(rho), "physics/viscosity=" + std::to_string(mu),
+                {fmt::format("stabilisation/tau time step={:.17g}", tau_dt), "physics/density=" + std::to_string(rho), "physics/viscosity=" + std::to_string(mu),
                  "physics/viscous term=laplacian", "boundary conditions/wall=wall",
                  fmt::format("boundary conditions/pressure=inlet: {} + {} * sin({:.17g} * t); outlet_1: 0", dp0, dp1, w),
                  "boundary conditions/inlet treatment=" + treatment, "time/start time=0",
@@ -220,19 +224,31 @@ TEST(Womersley, Alpha10WithinFivePercentAndFiveDegrees) {
 
 TEST(Womersley, Bdf1IsFirstOrderInTime) {
   if (!long_runs()) GTEST_SKIP() << "the time-step study runs under make validate (PULMO_FSI_LONG)";
-  // Against a T/640 run on the same (coarse) mesh, so that only the time error is measured.
+  // Against a T/640 run on the same (coarse) mesh, so that only the time error is measured,
+  // and with tau_M's time scale fixed at T/40 ('stabilisation/tau time step') in every run:
+  // with tau_M's rho/dt following dt, the stabilised operator itself changes with dt (the
+  // mean flow, which BDF1 reproduces exactly, moved by 2 % from T/20 to T/640) and the
+  // observed orders were 0.84, 0.77 and 0.75. The measure is the complex amplitude's
+  // difference |Qh(dt) - Qh(T/640)| / |Qh(T/640)|: BDF1 replaces i w by
+  // (1 - e^{-i w dt}) / dt = i w + w^2 dt / 2 + O(dt^2), a first-order error whose leading
+  // part is a phase lag of w dt / 2.
   const double edge = 0.001;
-  const Errors reference = run_womersley(edge, 4, 640, 4, "tangential");
+  const int tau_steps = 40;
+  const Errors reference = run_womersley(edge, 4, 640, 4, "tangential", tau_steps);
   std::vector<double> errors;
   const std::vector<int> steps = {20, 40, 80, 160};
   for (int n : steps) {
-    const Errors e = run_womersley(edge, 4, n, 4, "tangential");
+    const Errors e = run_womersley(edge, 4, n, 4, "tangential", tau_steps);
     errors.push_back(std::abs(e.numeric.amplitude - reference.numeric.amplitude) / std::abs(reference.numeric.amplitude));
+    std::printf("T/%d: modulus difference to T/640 %+.4g, phase difference %+.4g degrees, mean difference %+.3g\n", n,
+                std::abs(e.numeric.amplitude) / std::abs(reference.numeric.amplitude) - 1,
+                std::arg(e.numeric.amplitude / reference.numeric.amplitude) * 180 / M_PI,
+                e.numeric.mean / reference.numeric.mean - 1);
   }
   for (size_t i = 1; i < errors.size(); ++i) {
     const double rate = std::log2(errors[i - 1] / errors[i]);
-    std::printf("T/%d -> T/%d: amplitude difference to T/640 %.4g -> %.4g, observed order %.2f\n", steps[i - 1],
-                steps[i], errors[i - 1], errors[i], rate);
+    std::printf("T/%d -> T/%d: complex amplitude difference to T/640 %.4g -> %.4g, observed order %.2f\n",
+                steps[i - 1], steps[i], errors[i - 1], errors[i], rate);
     EXPECT_GT(rate, 0.8);
     EXPECT_LT(rate, 1.3);
   }

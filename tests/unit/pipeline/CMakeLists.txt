@@ -21,3 +21,6 @@ pulmo_add_script_test(NAME unit.pipeline.pulmo_prm LABELS unit
 # No committed file holds the checkout's absolute path (or a machine path in data/).
 pulmo_add_script_test(NAME unit.pipeline.no_absolute_paths LABELS unit SKIP_RETURN_CODE 77
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/no_absolute_paths.sh ${CMAKE_SOURCE_DIR})
+# pipeline/outlet_models.py, the outlets' maps of pipeline/stages.mk: stdlib unittest.
+pulmo_add_script_test(NAME unit.pipeline.outlet_models LABELS unit
+  COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_outlet_models.py)

@@ -12,3 +12,12 @@ foreach(pair "patient-a;full_fsi" "patient-b;full_fsi_reproduction")
     LABELS validation TIMEOUT 14400)
   set_tests_properties(validation.fsi-valve.${kind}.${case} PROPERTIES SKIP_RETURN_CODE 77)
 endforeach()
+# The time-step study of the events on patient-a (held out) at demo resolution: the demo's
+# dt (4 ms) and 2, 1, 0.5 and 0.1 ms; the checks tabulate the events per dt into
+# build/tests/fsi-valve-validation/patient-a/dt-study/checks-patient-a.json.
+pulmo_add_script_test(NAME validation.fsi-valve.dt_study.patient-a
+  COMMAND ${CMAKE_COMMAND} -E env "FULL_FSI_RUNS=calibrated dt2 dt1 dt0.5 dt0.1"
+          "FULL_FSI_CHECKS_OUT=${CMAKE_BINARY_DIR}/tests/fsi-valve-validation/patient-a/dt-study"
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/full_fsi.sh ${CMAKE_BINARY_DIR} patient-a demo
+  LABELS validation TIMEOUT 14400)
+set_tests_properties(validation.fsi-valve.dt_study.patient-a PROPERTIES SKIP_RETURN_CODE 77)

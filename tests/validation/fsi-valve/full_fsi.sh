@@ -12,6 +12,7 @@
 # FSI_RANKS (default 2), FULL_FSI_RUNS="calibrated half-dt eta1 eta0 eta0.1" (the runs to make;
 # a run folder with a summary.json is reused if it ran with the same parameter files and
 # settings, so an interrupted validation resumes and a recalibration reruns),
+# FULL_FSI_CHECKS_OUT (where the checks and the plot go, default the work folder),
 # FULL_FSI_T1 (end time, default 0.52 s: past the closing). This script sets
 # valve/motion = full-fsi whatever the parameter files say.
 # Exit 77 (skipped) when the inputs or pulmo-fsi are missing.
@@ -33,7 +34,7 @@ for f in "$inputs/hex.vtu" "$inputs/valve.vtp" "$inputs/circulation/bc.csv" "${p
 done
 work="$build/tests/fsi-valve-validation/$case"
 mkdir -p "$work"
-pressure=$(python3 -c "import json,sys;c=json.load(open(sys.argv[1]))['caps'];print('; '.join(x['name']+(': p_in' if x['tag']==2 else ': p_out') for x in c))" "$inputs/surface.quality.json")
+pressure=$(python3 "$src/pipeline/outlet_models.py" pressure "$inputs/surface.quality.json")
 dt=$(prm_value "time/time step")
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 run_key() {  # the parameter files' settings (comments aside) and the run's own, hashed
@@ -81,6 +82,8 @@ for r in ${FULL_FSI_RUNS:-calibrated half-dt eta1 eta0 eta0.1}; do
     calibrated) run calibrated; cont calibrated ;;
     half-dt) set -- --set "time/time step=$(python3 -c "print($dt/2)")"; run half-dt "$@"; cont half-dt "$@" ;;
     eta1) run eta1 --set "valve/velocity fraction=1"; cont eta1 --set "valve/velocity fraction=1" ;;
+    dt*)  # the time-step study: dt in ms (dt2 dt1 dt0.5 dt0.1; the demo's own dt is 'calibrated')
+      set -- --set "time/time step=$(python3 -c "print(${r#dt} / 1000)")"; run "$r" "$@"; cont "$r" "$@" ;;
     eta0.1) run eta0.1 --set "valve/velocity fraction=0.1" ;;  # thesis 4.4.1's choice, for the plot
     eta0)
       if [ "$cal_eta" = 0 ] && [ -f "$work/calibrated/summary.json" ] && [ ! -L "$work/calibrated" ]; then
@@ -96,7 +99,7 @@ if [ "$cal_eta" = 0 ] && [ -f "$work/eta0/summary.json" ] && { [ ! -e "$work/cal
   ln -sfn eta0 "$work/calibrated"
   if [ -e "$work/eta0-cont" ]; then ln -sfn eta0-cont "$work/calibrated-cont"; fi
 fi
-args=(--bc "$inputs/circulation/bc.csv" --case "$case" --calibrated "$work/calibrated" --out "$work")
+args=(--bc "$inputs/circulation/bc.csv" --case "$case" --calibrated "$work/calibrated" --out "${FULL_FSI_CHECKS_OUT:-$work}")
 [ -f "$work/half-dt/summary.json" ] && args+=(--half-dt "$work/half-dt")
 [ -f "$work/eta1/summary.json" ] && args+=(--eta1 "$work/eta1")
 [ -f "$work/eta0/summary.json" ] && args+=(--eta0 "$work/eta0")
@@ -106,5 +109,8 @@ if [ -f "$work/eta0.1/monitor.csv" ] && [ "$cal_eta" != 0.1 ]; then
   [ -f "$work/eta0.1/summary.json" ] || label="$label, stopped at t = $(tail -1 "$work/eta0.1/monitor.csv" | cut -d, -f1 | xargs printf "%.3f") s"
   args+=(--extra "$label=$work/eta0.1")
 fi
+for r in ${FULL_FSI_RUNS:-}; do
+  case $r in dt*) [ -f "$work/$r/summary.json" ] && args+=(--dt-study "${r#dt}=$work/$r") ;; esac
+done
 [ -n "${FULL_FSI_EXTRA:-}" ] && args+=(--extra "$FULL_FSI_EXTRA")
 python3 "$src/tests/validation/fsi-valve/full_fsi_checks.py" "${args[@]}"

@@ -60,7 +60,8 @@ def check_run(name, folder, rise, fall, results):
     summary, mon, prm = run_data(folder)
     ev = summary["valve_events"]
     r = {"folder": folder, "events": ev, "eta": float(prm.get("valve/velocity fraction", "nan")),
-         "dt": float(prm.get("time/time step", "nan")), "mean_step_s": summary.get("mean_step_s")}
+         "dt": float(prm.get("time/time step", "nan")), "mean_step_s": summary.get("mean_step_s"),
+         "unconverged_steps": summary.get("unconverged_steps")}
     first_open = next((t for t, c in zip(mon["t"], mon["c"]) if c > 0), None)
     # Informative (not one of the issue's checks): when c, after being fully open, first
     # drops below 0.95 -- the visible start of the closing, against the inversion.
@@ -123,6 +124,36 @@ plot %s
     subprocess.run(["gnuplot"], input=script.encode(), check=True)
 
 
+def dt_study(cal, items, rise, fall, results):
+    """The events against dt (the calibrated run's dt among them), as a table; passes when
+    every run has both events and the demo dt's four instants lie within 5 ms of the
+    finest dt's (the half-dt criterion, against the converged answer)."""
+    rows = [(1e3 * cal["dt"], cal)]
+    for item in items:
+        dt_ms, folder = item.split("=", 1)
+        rows.append((float(dt_ms), check_run("dt%s" % dt_ms, folder, rise, fall, results)))
+    rows.sort(key=lambda x: -x[0])
+    finest = instants(rows[-1][1])
+    table, ok = [], True
+    for dt_ms, r in rows:
+        ins = instants(r)
+        shift = [None if a is None or b is None else 1e3 * (a - b) for a, b in zip(ins, finest)]
+        table.append({"dt_ms": dt_ms, "opening_start_s": ins[0], "opening_ms": r.get("opening_ms"),
+                      "closing_start_s": ins[2], "closing_ms": r.get("closing_ms"),
+                      "closing_after_inversion_ms": None if ins[2] is None or fall is None else 1e3 * (ins[2] - fall),
+                      "shift_to_finest_ms": shift, "unconverged_steps": r.get("unconverged_steps")})
+        ok = ok and None not in ins
+    ok = ok and all(s is not None and abs(s) < 5 for s in table[0]["shift_to_finest_ms"])
+    results["dt_study"], results["dt_study_ok"] = table, ok
+    for row in table:
+        print("full-fsi %s dt-study dt %6.2f ms: opening at %s s, %s ms; closing at %s s (%s ms after the inversion), "
+              "%s ms; instants minus the finest dt's %s ms; unconverged %s"
+              % (results["case"], row["dt_ms"], row["opening_start_s"], row["opening_ms"], row["closing_start_s"],
+                 row["closing_after_inversion_ms"], row["closing_ms"],
+                 [None if s is None else round(s, 2) for s in row["shift_to_finest_ms"]], row["unconverged_steps"]))
+    return ok
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bc", required=True)
@@ -134,6 +165,8 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--extra", action="append", default=[],
                     help="LABEL=RUN: another c(t) for the plot only (e.g. an unfinished run)")
+    ap.add_argument("--dt-study", action="append", default=[],
+                    help="DT_MS=RUN: a run of the time-step study (the calibrated run is its demo dt)")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     bc = read_csv(args.bc)
@@ -149,6 +182,8 @@ def main():
         results["half_dt_shift_ms"] = dict(zip(["opening_start", "opening_end", "closing_start", "closing_end"], shifts))
         results["half_dt_ok"] = all(s is not None and s < 5 for s in shifts)
         ok = ok and results["half_dt_ok"]
+    if args.dt_study:
+        ok = dt_study(cal, args.dt_study, rise, fall, results) and ok
     if args.eta1:
         runs["eta1"] = ("eta = 1", args.eta1)
         check_run("eta1", args.eta1, rise, fall, results)
@@ -176,6 +211,8 @@ def main():
         print("full-fsi %s: halving dt moves the events by %s ms" % (args.case, results["half_dt_shift_ms"]))
     print("full-fsi %s: plot %s" % (args.case, png))
     failed = [k for k, v in cal["checks"].items() if not v]
+    if results.get("dt_study_ok") is False:
+        failed.append("dt_study")
     if results.get("half_dt_ok") is False:
         failed.append("half_dt_shift_below_5_ms")
     print("full-fsi %s, %s: %s" % (args.case, kind_of(args.case), "PASS" if ok else "FAIL: " + ", ".join(failed)))

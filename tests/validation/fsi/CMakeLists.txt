@@ -35,3 +35,9 @@ pulmo_add_script_test(NAME validation.fsi.inlet_treatments.patient-a
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/inlet_treatments.sh ${CMAKE_BINARY_DIR} patient-a
   LABELS validation TIMEOUT 3600)
 set_tests_properties(validation.fsi.inlet_treatments.patient-a PROPERTIES SKIP_RETURN_CODE 77)
+# The same at thesis resolution (the thesis mesh, make patient CASE=data/cases/patient-a
+# RES=thesis), at dt = 1 ms (the events' time-step study: within 0.5 ms of 0.1 ms).
+pulmo_add_script_test(NAME validation.fsi.inlet_treatments.patient-a.thesis
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/inlet_treatments.sh ${CMAKE_BINARY_DIR} patient-a thesis 0.001
+  LABELS validation TIMEOUT 7200)
+set_tests_properties(validation.fsi.inlet_treatments.patient-a.thesis PROPERTIES SKIP_RETURN_CODE 77)

@@ -5,17 +5,21 @@
 # parameters, once per 'boundary conditions/inlet treatment' (backflow, tangential, total
 # pressure), then pulmo-post; prints a Markdown table of peak inflow, peak valve jump and
 # the valve events, and writes it with the figures to WORK/inlet-treatments.json.
-# Usage: inlet_treatments.sh BUILD_DIR CASE   Exit 77 (skipped) without the inputs.
+# Usage: inlet_treatments.sh BUILD_DIR CASE [RES [DT]]   Exit 77 (skipped) without the inputs.
+# RES (default demo) picks the inputs (PULMO_VALVE_INPUTS/<case>/<RES>, default runs/) and the
+# parameter files; DT [s], if given, replaces their time step (the thesis mesh at 1 ms: the
+# events' time-step study shows 1 ms within 0.5 ms of 0.5 ms).
 set -euo pipefail
-build=$(cd "$1" && pwd) case=$2
+build=$(cd "$1" && pwd) case=$2 res=${3:-demo} dt=${4:-}
 src=$(cd "$(dirname "$0")/../../.." && pwd)
-inputs="$src/runs/$case/demo" work="$build/tests/fsi-validation/inlet-$case"
+inputs="${PULMO_VALVE_INPUTS:-$src/runs}/$case/$res" work="$build/tests/fsi-validation/inlet-$case-$res${dt:+-dt$dt}"
 for f in hex.vtu valve.vtp circulation/bc.csv; do
-  [ -f "$inputs/$f" ] || { echo "inlet_treatments: no $inputs/$f (make patient CASE=data/cases/$case first; skipped)"; exit 77; }
+  [ -f "$inputs/$f" ] || { echo "inlet_treatments: no $inputs/$f (make patient CASE=data/cases/$case RES=$res first; skipped)"; exit 77; }
 done
 read -r -a prms <<< "$(MAKEFLAGS= make -s --no-print-directory -f "$src/pipeline/stages.mk" print-prm STAGE=fsi \
-  CASE="$src/data/cases/$case" RES=demo)"
+  CASE="$src/data/cases/$case" RES="$res")"
 args=(); for f in "${prms[@]}"; do args+=(--prm "$f"); done
+[ -n "$dt" ] && args+=(--set "time/time step=$dt")
 rm -rf "$work" && mkdir -p "$work"
 for v in backflow tangential "total pressure"; do
   out="$work/${v// /-}"

@@ -91,6 +91,16 @@ StagePipe mesh_pipe_with_stages(const OpenTubeSpec& tube, double edge_length, co
   return p;
 }
 
+std::string mesh_surface_with_stages(const std::string& tetmesh_args, const std::string& folder) {
+  std::filesystem::remove_all(folder);
+  std::filesystem::create_directories(folder);
+  const std::string tet = folder + "/tet.vtu", hex = folder + "/hex.vtu";
+  run_stage("pulmo-tetmesh", fmt::format("{} {} -o {} --quiet", bin("pulmo-tetmesh"), tetmesh_args, tet),
+            folder + "/tetmesh.log");
+  run_stage("pulmo-tet2hex", fmt::format("{} -i {} -o {} --quiet", bin("pulmo-tet2hex"), tet, hex), folder + "/tet2hex.log");
+  return hex;
+}
+
 int run_pulmo_post(const std::string& run_folder, const std::string& hex_file, const std::vector<std::string>& settings,
                    const std::string& post_folder, std::string& output) {
   std::filesystem::remove_all(post_folder);

@@ -38,6 +38,11 @@ struct StagePipe {
 // stage's output if one fails.
 StagePipe mesh_pipe_with_stages(const OpenTubeSpec& tube, double edge_length, const std::string& folder);
 
+// Runs pulmo-tetmesh (with `tetmesh_args`, e.g. "-i y.vtp --length-unit cm ...") and
+// pulmo-tet2hex in `folder` (emptied); returns the hexahedral mesh file. Throws like
+// mesh_pipe_with_stages.
+std::string mesh_surface_with_stages(const std::string& tetmesh_args, const std::string& folder);
+
 // Runs pulmo-fsi (under `launcher`, e.g. "mpirun -np 2", if not empty) on `hex_file` with
 // "--set" assignments; returns the last state, 4 values per node (u, v, w, p) in the mesh
 // file's node order, and fills `summary` with RUN/summary.json.

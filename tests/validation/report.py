@@ -1,0 +1,143 @@
+#!/usr/bin/env python3
+"""The validation report: the figures that `make validate`'s runs wrote (their JSON
+results in the build tree), gathered into tests/validation/report.json and report.md by one
+program (json module, never by hand). A result that is missing is listed as not run, with
+the ctest name that makes it. Standard library only.
+
+  report.py BUILD_DIR OUT_DIR      (make validate runs it after the tests)
+"""
+import datetime
+import json
+import os
+import platform
+import sys
+
+build, out = sys.argv[1], sys.argv[2]
+T = os.path.join(build, "tests")
+
+# (key, ctest that writes it, path under build/tests)
+SOURCES = [
+    ("full_fsi_patient_a", "validation.fsi-valve.full_fsi.patient-a", "fsi-valve-validation/patient-a/checks-patient-a.json"),
+    ("full_fsi_patient_b", "validation.fsi-valve.full_fsi_reproduction.patient-b",
+     "fsi-valve-validation/patient-b/checks-patient-b.json"),
+    ("dt_study_patient_a", "validation.fsi-valve.dt_study.patient-a",
+     "fsi-valve-validation/patient-a/dt-study/checks-patient-a.json"),
+    ("inlet_treatments_demo", "validation.fsi.inlet_treatments.patient-a",
+     "fsi-validation/inlet-patient-a-demo/inlet-treatments.json"),
+    ("inlet_treatments_thesis", "validation.fsi.inlet_treatments.patient-a.thesis",
+     "fsi-validation/inlet-patient-a-thesis-dt0.001/inlet-treatments.json"),
+    ("tree_split", "validation.outlets.tree_split", "outlets-validation/tree/tree-split.json"),
+    ("tree_iterations", "validation.outlets.tree_split", "outlets-validation/tree/iterations.json"),
+    ("patient_resistance", "validation.outlets.patient_resistance.patient-a",
+     "outlets-validation/patient-a/patient-resistance.json"),
+]
+
+
+def load(path):
+    p = os.path.join(T, path)
+    if not os.path.exists(p):
+        return None, None
+    return json.load(open(p)), datetime.datetime.fromtimestamp(os.path.getmtime(p)).isoformat(timespec="seconds")
+
+
+def events_row(ev):
+    e = {x["kind"]: x for x in ev}
+    f = lambda k: ("-" if k not in e else "%.4f s, %s" % (
+        e[k]["start"], "incomplete" if e[k].get("duration") is None else "%.1f ms" % (1e3 * e[k]["duration"])))
+    return f("opening"), f("closing")
+
+
+def section_full_fsi(name, r):
+    lines = ["### %s" % name, "", "| run | dt [ms] | opening | closing | unconverged |", "|---|---|---|---|---|"]
+    for k in ("calibrated", "half_dt", "eta1", "eta0"):
+        if k in r:
+            o, c = events_row(r[k]["events"])
+            lines.append("| %s | %g | %s | %s | %s |" % (k, 1e3 * r[k]["dt"], o, c, r[k].get("unconverged_steps")))
+    return lines
+
+
+def section_dt(r):
+    lines = ["### Events against dt, patient-a at demo resolution (pressure inversion at %.4f s)" % r["dp_inverts_s"], "",
+             "| dt [ms] | opening start [s] | opening [ms] | closing start [s] | closing [ms] | instants minus the finest dt's [ms] | unconverged |",
+             "|---|---|---|---|---|---|---|"]
+    for row in r["dt_study"]:
+        shift = ", ".join("-" if s is None else "%+.1f" % s for s in row["shift_to_finest_ms"])
+        lines.append("| %g | %s | %s | %s | %s | %s | %s |" % (row["dt_ms"], row["opening_start_s"], row["opening_ms"],
+                                                               row["closing_start_s"], row["closing_ms"], shift,
+                                                               row["unconverged_steps"]))
+    return lines
+
+
+def section_inlet(name, rows):
+    lines = ["### Inlet treatments, %s" % name, "", "| treatment | peak inflow [mL/s] | peak valve jump [Pa] | opening | closing | unconverged |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        o, c = events_row(r["valve_events"])
+        lines.append("| %s | %.1f | %.0f | %s | %s | %d |" % (r["treatment"], 1e6 * r["peak_inflow_m3_s"], r["peak_jump_Pa"],
+                                                             o, c, r["unconverged_steps"]))
+    return lines
+
+
+def section_tree(split, its):
+    lines = ["### Tree case, Murray resistance outlets against the Poiseuille network", "",
+             "inflow %.2f mL/s (network %.2f); worst outlet %.1f %%; equal-pressure run %.2f mL/s" % (
+                 1e6 * split["inflow_resistance_run_m3_s"], 1e6 * split["inflow_network_m3_s"], 100 * split["worst_error"],
+                 1e6 * split["inflow_equal_pressure_run_m3_s"]), "",
+             "| outlet | diameter [mm] | network [mL/s] | 3D [mL/s] | error | share | share, equal pressures |",
+             "|---|---|---|---|---|---|---|"]
+    for o in split["outlets"]:
+        lines.append("| %s | %.1f | %.3f | %.3f | %+.1f %% | %.4f | %.4f |" % (
+            o["outlet"], o["diameter_mm"], 1e6 * o["network_m3_s"], 1e6 * o["resistance_run_m3_s"], 100 * o["error"],
+            o["share_resistance"], o["share_equal_pressure"]))
+    if its:
+        k, s = its["krylov_its_mean"], its["solve_s_per_step"]
+        lines += ["", "GMRES iterations per step: " + ", ".join("%s %.1f" % (n, k[n]) for n in k) +
+                  "; solve per step: " + ", ".join("%s %.3f s" % (n, s[n]) for n in s)]
+    return lines
+
+
+def main():
+    results, made, lines = {}, {}, []
+    for key, test, path in SOURCES:
+        data, when = load(path)
+        results[key] = data
+        made[key] = {"ctest": test, "file": "build/tests/" + path, "written": when}
+    lines += ["# Validation report", "",
+              "Written by `tests/validation/report.py` from the results of `make validate`'s runs (the files under "
+              "build/tests named below); regenerate with `make validate` (or `make validation-report` after the "
+              "runs). Machine: %s, %d cores." % (platform.machine(), os.cpu_count() or 0), ""]
+    lines += ["| result | ctest | written |", "|---|---|---|"]
+    for key in made:
+        lines.append("| %s | %s | %s |" % (key, made[key]["ctest"], made[key]["written"] or "not run"))
+    lines.append("")
+    if results["full_fsi_patient_a"]:
+        lines += section_full_fsi("Full FSI, patient-a (held out)", results["full_fsi_patient_a"]) + [""]
+    if results["full_fsi_patient_b"]:
+        lines += section_full_fsi("Full FSI, patient-b (the calibration case: a reproduction)",
+                                  results["full_fsi_patient_b"]) + [""]
+    if results["dt_study_patient_a"] and "dt_study" in results["dt_study_patient_a"]:
+        lines += section_dt(results["dt_study_patient_a"]) + [""]
+    for key, name in (("inlet_treatments_demo", "patient-a, demo"), ("inlet_treatments_thesis", "patient-a, thesis mesh, dt 1 ms")):
+        if results[key]:
+            lines += section_inlet(name, results[key]) + [""]
+    if results["tree_split"]:
+        lines += section_tree(results["tree_split"], results["tree_iterations"]) + [""]
+    if results["patient_resistance"]:
+        lines += ["### Patient-a, Murray resistance outlets against equal pressures", "",
+                  "| outlets | opening | closing | peak inflow [mL/s] | systolic mean outlet pressure [mmHg] | unconverged |",
+                  "|---|---|---|---|---|---|"]
+        for name, r in results["patient_resistance"].items():
+            o, c = events_row(r["events"])
+            lines.append("| %s | %s | %s | %.1f | %.2f | %d |" % (name, o, c, 1e6 * r["peak_inflow_m3_s"],
+                                                                 r["systolic_outlet_pressure_Pa"] / 133.322,
+                                                                 r["unconverged_steps"]))
+        lines.append("")
+    os.makedirs(out, exist_ok=True)
+    json.dump({"sources": made, "results": results}, open(os.path.join(out, "report.json"), "w"), indent=1)
+    open(os.path.join(out, "report.md"), "w").write("\n".join(lines) + "\n")
+    print("validation report: %s/report.md (%d of %d results present)" % (out, sum(v is not None for v in results.values()),
+                                                                           len(results)))
+
+
+if __name__ == "__main__":
+    main()
