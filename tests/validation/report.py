@@ -89,6 +89,11 @@ def section_tree(split, its):
         lines.append("| %s | %.1f | %.3f | %.3f | %+.1f %% | %.4f | %.4f |" % (
             o["outlet"], o["diameter_mm"], 1e6 * o["network_m3_s"], 1e6 * o["resistance_run_m3_s"], 100 * o["error"],
             o["share_resistance"], o["share_equal_pressure"]))
+    if split.get("physiological"):
+        ph = split["physiological"]
+        lines += ["", "at a physiological %.1f mL/s (network %.1f): outlets' flows within %.1f %% of the network's, "
+                  "their shares within %.1f %%" % (1e6 * ph["inflow_m3_s"], 1e6 * ph["inflow_network_m3_s"],
+                                                   100 * ph["worst_flow_error"], 100 * ph["worst_share_error"])]
     if its:
         k, s = its["krylov_its_mean"], its["solve_s_per_step"]
         lines += ["", "GMRES iterations per step: " + ", ".join("%s %.1f" % (n, k[n]) for n in k) +

@@ -68,6 +68,12 @@ void insert_unless_set(const std::string& name, const std::string& value) {
   if (!set) PULMO_PETSC(PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()));
 }
 
+bool option_set(const char* name) {
+  PetscBool set = PETSC_FALSE;
+  PULMO_PETSC(PetscOptionsHasName(nullptr, nullptr, name, &set));
+  return set == PETSC_TRUE;
+}
+
 // "-a 1 -b -c x" -> {(-a, 1), (-b, ""), (-c, x)}
 std::vector<std::pair<std::string, std::string>> parse_options(const std::string& text) {
   std::vector<std::pair<std::string, std::string>> out;
@@ -153,6 +159,14 @@ LinearSolver::Result LinearSolver::solve(Mat op, Mat pmat, Vec b, Vec x, bool re
     if (low_rank && outlet_correction_) {
       wrap_low_rank_preconditioner(ksp_, op);
       PULMO_PETSC(KSPSetOperators(ksp_, op, pmat));
+    }
+    // With that term, GMRES preconditions from the right and stops on the true residual:
+    // left-preconditioned, the outlets' large R_k weigh the preconditioned residual so that
+    // steps whose true residual already met the tolerance kept iterating (the tree at steady
+    // state: 12 iterations a step where pressure outlets took none). The options win.
+    if (low_rank && !option_set("-ksp_pc_side") && !option_set("-ksp_norm_type")) {
+      PULMO_PETSC(KSPSetPCSide(ksp_, PC_RIGHT));
+      PULMO_PETSC(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED));
     }
     configured_ = true;
   }

@@ -2,7 +2,8 @@
 # The inlet treatments on a patient (issue 19, solver/fsi/README.md "Pressure inlets"):
 # pulmo-fsi on the case's demo inputs (hex.vtu, valve.vtp, circulation/bc.csv as
 # `make patient CASE=... RES=demo` makes them, in runs/<case>/demo) with the shipped
-# parameters, once per 'boundary conditions/inlet treatment' (backflow, tangential, total
+# parameters and valve/motion = full-fsi (the thesis files prescribe an instantaneous valve),
+# once per 'boundary conditions/inlet treatment' (backflow, tangential, total
 # pressure), then pulmo-post; prints a Markdown table of peak inflow, peak valve jump and
 # the valve events, and writes it with the figures to WORK/inlet-treatments.json.
 # Usage: inlet_treatments.sh BUILD_DIR CASE [RES [DT]]   Exit 77 (skipped) without the inputs.
@@ -25,7 +26,8 @@ for v in backflow tangential "total pressure"; do
   out="$work/${v// /-}"
   mpirun --oversubscribe -np "${FSI_RANKS:-2}" "$build/bin/pulmo-fsi" --mesh "$inputs/hex.vtu" --valve "$inputs/valve.vtp" \
     --bc "$inputs/circulation/bc.csv" "${args[@]}" --set "boundary conditions/inlet treatment=$v" \
-    --set "boundary conditions/pressure=inlet: p_in; outlet_1: p_out; outlet_2: p_out" --set output/progress=false \
+    --set "boundary conditions/pressure=inlet: p_in; outlet_1: p_out; outlet_2: p_out" --set valve/motion=full-fsi \
+    --set output/progress=false \
     -o "$out" > "$out.log" 2>&1 || { echo "inlet_treatments: pulmo-fsi with '$v' failed (see $out.log)"; exit 1; }
   "$build/bin/pulmo-post" --run "$out" -o "$out-post" --set images/enabled=false > "$out-post.log" 2>&1 ||
     { echo "inlet_treatments: pulmo-post on '$v' failed (see $out-post.log)"; exit 1; }

@@ -4,7 +4,8 @@
 beside it. Standard library only.
 
   tree_split.py --truth truth.json --quality surface.quality.json --viscosity MU
-                --resistance-run RUN --resistance-prm PRM_TEXT --equal-run RUN [--out JSON]
+                --resistance-run RUN --resistance-prm PRM_TEXT --equal-run RUN
+                [--physiological-run RUN] [--out JSON]
 
 The network: every vessel of truth.json's tree a Poiseuille resistance 8 mu L / (pi r^4)
 (its centreline length and radius), the trunk below them too (lengths/trunk,
@@ -76,6 +77,24 @@ def network(truth, mu, resistance, dp):
     return flows
 
 
+def physiological(run, truth, mu, resistance, cap):
+    """At a physiological flow: each outlet's flow and share against the network's."""
+    row = last_row(run)
+    predicted = network(truth, mu, resistance, row["p_inlet"])
+    q_in, total = -row["Q_inlet"], sum(predicted.values())
+    out = []
+    for o in sorted(predicted, key=lambda o: int(cap[o].split("_")[1])):
+        q = row["Q_" + cap[o]]
+        out.append({"outlet": cap[o], "network_m3_s": predicted[o], "run_m3_s": q, "flow_error": q / predicted[o] - 1,
+                    "share_error": (q / q_in) / (predicted[o] / total) - 1})
+    worst_flow = max(abs(x["flow_error"]) for x in out)
+    worst_share = max(abs(x["share_error"]) for x in out)
+    print("tree split at %.1f mL/s (network %.1f): outlets' flows within %.1f %% of the network's, their shares "
+          "within %.1f %%" % (1e6 * q_in, 1e6 * total, 100 * worst_flow, 100 * worst_share))
+    return {"outlets": out, "inflow_m3_s": q_in, "inflow_network_m3_s": total, "worst_flow_error": worst_flow,
+            "worst_share_error": worst_share}
+
+
 def parse_map(text):
     out = {}
     for entry in text.split(";"):
@@ -93,6 +112,7 @@ def main():
     ap.add_argument("--resistance-run", required=True)
     ap.add_argument("--resistance-prm", required=True, help="the 'boundary conditions/resistance' text")
     ap.add_argument("--equal-run", required=True)
+    ap.add_argument("--physiological-run", help="the same outlets at a physiological flow: its split is compared")
     ap.add_argument("--out")
     a = ap.parse_args()
     truth, quality = json.load(open(a.truth)), json.load(open(a.quality))
@@ -123,6 +143,8 @@ def main():
     result = {"outlets": rows, "worst_error": worst, "inflow_resistance_run_m3_s": q_in_res,
               "inflow_network_m3_s": sum(predicted.values()), "inflow_equal_pressure_run_m3_s": q_in_eq,
               "pass": worst < 0.10}
+    if a.physiological_run:
+        result["physiological"] = physiological(a.physiological_run, truth, a.viscosity, resistance, cap)
     print("tree split: inflow %.2f mL/s (network %.2f); worst outlet error %.1f %% (< 10 %%): %s" % (
         1e6 * q_in_res, 1e6 * result["inflow_network_m3_s"], 100 * worst, "PASS" if result["pass"] else "FAIL"))
     if a.out:

@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
 # The tree case's flow split (issue 21): pulmo-fsi on the tree's demo mesh
 # (runs/tree/demo/hex.vtu, from `make patient CASE=data/cases/tree`) under a steady inlet
-# pressure, once with Murray resistance outlets (pipeline/outlet_models.py: R_AR,PUL of the
-# pulmo-thesis circulation split as A^(-3/2), p_d = 0 here) and once with every outlet at
-# the same pressure; then tree_split.py compares each outlet's flow with the network of the
-# 3D branches' Poiseuille resistances plus R_k, and prints both splits. Also the GMRES
-# iterations of both runs (resistance outlets: at most about 1.3 x).
+# pressure with Murray resistance outlets (pipeline/outlet_models.py: R_AR,PUL of the
+# pulmo-thesis circulation split as A^(-3/2), p_d = 0 here), at 30 Pa (about 7 mL/s: the
+# Poiseuille network's regime, the pass mark) and at 300 Pa (about 70 mL/s, physiological:
+# the junctions' and sections' inertial losses, which no Poiseuille network holds, take
+# about a tenth of the flow; the split is compared there), and with every outlet at the same
+# pressure; tree_split.py compares each outlet's flow with the network of the 3D branches'
+# Poiseuille resistances plus R_k and prints the splits. Also the GMRES iterations against
+# pressure outlets at the pressures the resistance run ended with. A run folder whose
+# summary.json exists and whose settings match (RUN.key) is reused.
 # Usage: tree_split.sh BUILD_DIR   Exit 77 (skipped) without the tree's demo mesh.
 set -euo pipefail
 build=$(cd "$1" && pwd)
@@ -14,20 +18,27 @@ inputs="$src/runs/tree/demo" work="$build/tests/outlets-validation/tree"
 for f in "$inputs/hex.vtu" "$inputs/surface.quality.json"; do
   [ -f "$f" ] || { echo "tree_split: no $f (make patient CASE=data/cases/tree RES=demo first; skipped)"; exit 77; }
 done
-rm -rf "$work" && mkdir -p "$work"
+mkdir -p "$work" && rm -rf "$work/circulation"
 "$build/bin/pulmo-circulation" --preset pulmo-thesis --set output/plot=false -q -o "$work/circulation"
 resistance=$(python3 "$src/pipeline/outlet_models.py" resistance "$inputs/surface.quality.json" "$work/circulation/summary.json")
 outlets=$(python3 "$src/pipeline/outlet_models.py" pressure "$inputs/surface.quality.json" | sed 's/p_in/DP/; s/p_out/0/g')
-dp_resistance=300 dp_equal=10  # [Pa]: about 90 mL/s through R_AR,PUL; the equal-pressure run at a similar flow
+dp_resistance=300 dp_low=30 dp_equal=10  # [Pa]: about 70 and 7 mL/s through R_AR,PUL; equal pressures at about 19
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 run() {  # run NAME DP [--set ...]
   local name=$1 dp=$2; shift 2
+  local key
+  key=$(printf '%s\n' "$dp" "$@" "$outlets" | sha1sum | cut -c1-16)
+  if [ -f "$work/$name/summary.json" ] && [ "$(cat "$work/$name.key" 2>/dev/null)" = "$key" ]; then
+    echo "tree_split: reusing $work/$name"; return; fi
+  rm -rf "$work/$name"
   mpirun --oversubscribe -np "${FSI_RANKS:-2}" "$build/bin/pulmo-fsi" --mesh "$inputs/hex.vtu" \
     --set valve/motion=none --set "boundary conditions/pressure=${outlets/DP/$dp}" \
     --set "time/time step=0.02" --set "time/end time=2" --set output/progress=false --set output/every=1000 \
     "$@" -o "$work/$name" > "$work/$name.log" 2>&1 || { echo "tree_split: pulmo-fsi $name failed (see $work/$name.log)"; exit 1; }
+  echo "$key" > "$work/$name.key"
 }
 run resistance "$dp_resistance" --set "boundary conditions/resistance=$resistance"
+run resistance-low "$dp_low" --set "boundary conditions/resistance=$resistance"
 run equal "$dp_equal"
 # The iterations' reference: pressure outlets at the pressures the resistance run ended
 # with (p_k = R_k Q_k), so that both runs carry the same flow.
@@ -53,8 +64,9 @@ json.dump({"krylov_its_mean": its, "solve_s_per_step": solve, "unconverged_steps
           open(work + "/iterations.json", "w"), indent=1)
 PY
 python3 "$src/tests/validation/outlets/tree_split.py" --truth "$src/data/cases/tree/truth.json" \
-  --quality "$inputs/surface.quality.json" --viscosity 3.5e-3 --resistance-run "$work/resistance" \
-  --resistance-prm "$resistance" --equal-run "$work/equal" --out "$work/tree-split.json"
+  --quality "$inputs/surface.quality.json" --viscosity 3.5e-3 --resistance-run "$work/resistance-low" \
+  --physiological-run "$work/resistance" --resistance-prm "$resistance" --equal-run "$work/equal" \
+  --out "$work/tree-split.json" || status=1
 python3 - "$work/tree-split.json" "$work/iterations.json" <<'PY'
 import json, sys
 split, its = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
@@ -62,3 +74,4 @@ ratio = its["krylov_its_mean"]["resistance"] / its["krylov_its_mean"]["matched"]
 print("tree_split: iterations ratio %.2f (at most about 1.3): %s" % (ratio, "PASS" if ratio <= 1.35 else "FAIL"))
 sys.exit(0 if split["pass"] and ratio <= 1.35 else 1)
 PY
+exit ${status:-0}
