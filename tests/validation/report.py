@@ -101,8 +101,23 @@ def section_tree(split, its):
     return lines
 
 
+def relative(value, prefixes):
+    """The results with the checkout's and the build tree's absolute paths made relative, so
+    that the committed report names no machine's folders."""
+    if isinstance(value, dict):
+        return {k: relative(v, prefixes) for k, v in value.items()}
+    if isinstance(value, list):
+        return [relative(v, prefixes) for v in value]
+    if isinstance(value, str):
+        for prefix, short in prefixes:
+            value = value.replace(prefix, short)
+    return value
+
+
 def main():
     results, made, lines = {}, {}, []
+    top = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+    prefixes = [(os.path.abspath(build), "build"), (top + "/", "")]
     for key, test, path in SOURCES:
         data, when = load(path)
         results[key] = data
@@ -138,7 +153,8 @@ def main():
                                                                  r["unconverged_steps"]))
         lines.append("")
     os.makedirs(out, exist_ok=True)
-    json.dump({"sources": made, "results": results}, open(os.path.join(out, "report.json"), "w"), indent=1)
+    json.dump(relative({"sources": made, "results": results}, prefixes), open(os.path.join(out, "report.json"), "w"),
+              indent=1)
     open(os.path.join(out, "report.md"), "w").write("\n".join(lines) + "\n")
     print("validation report: %s/report.md (%d of %d results present)" % (out, sum(v is not None for v in results.values()),
                                                                            len(results)))
