@@ -75,6 +75,7 @@ class FluidSystem {
   Mat outlet_fluxes_ = nullptr, coupled_ = nullptr;
   Vec outlet_resistances_ = nullptr;
   double coupled_dt_ = 0;
+  bool has_outlet_models_ = false;  // found once: assemble() runs every step
   std::map<int, double> outlet_pressure_;
   bool direct_insertion_ = true;
   // Per cell and node pair (a, b), row-major: the offset of the block's first column in
