@@ -30,6 +30,9 @@ SOURCES = [
     ("tree_iterations", "validation.outlets.tree_split", "outlets-validation/tree/iterations.json"),
     ("patient_resistance", "validation.outlets.patient_resistance.patient-a",
      "outlets-validation/patient-a/patient-resistance.json"),
+    ("held_out", "validation.fsi-valve.held_out", "fsi-valve-validation/held-out/held-out.json"),
+    ("womersley", "validation.fsi.womersley", "fsi-validation/womersley/womersley.json"),
+    ("womersley_inlets", "validation.fsi.womersley_inlets", "fsi-validation/womersley/inlets.json"),
 ]
 
 
@@ -96,8 +99,64 @@ def section_tree(split, its):
                                                    100 * ph["worst_flow_error"], 100 * ph["worst_share_error"])]
     if its:
         k, s = its["krylov_its_mean"], its["solve_s_per_step"]
-        lines += ["", "GMRES iterations per step: " + ", ".join("%s %.1f" % (n, k[n]) for n in k) +
+        lines += ["", "GMRES iterations per step (matched: pressure outlets replaying the resistance run's outlet "
+                  "pressures, the same GMRES settings): " + ", ".join("%s %.1f" % (n, k[n]) for n in k) +
+                  "; ratio resistance / matched %.2f" % (k["resistance"] / k["matched"]) +
                   "; solve per step: " + ", ".join("%s %.3f s" % (n, s[n]) for n in s)]
+        if "inflow_gap_to_peak" in its:
+            h = its["krylov_its_mean_second_half"]
+            lines += ["", "second half of the runs: resistance %.1f, matched %.1f iterations; the two runs' inflows differ "
+                      "by %.2g of the peak" % (h["resistance"], h["matched"], its["inflow_gap_to_peak"])]
+    return lines
+
+
+def section_held_out(r):
+    lines = ["### Full FSI with the shipped (patient-b) valve parameters, held out "
+             "(thesis ranges: opening %g-%g ms, closing %g-%g ms)" % tuple(r["ranges_ms"]["opening"] + r["ranges_ms"]["closing"]),
+             "", "| case | hexahedra | dt [ms] | H0 [1/m] | jump > 0 at [s] | opening start [s] | opening [ms] | inversion [s] "
+             "| closing start [s] (after inversion [ms]) | closing [ms] | unconverged | in the ranges |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    f = lambda v, fmt: "-" if v is None else fmt % v
+    for c in r["cases"]:
+        if "jump_positive_s" not in c:
+            lines.append("| %s | %s | | | | | | | | | | no |" % (c["case"], "; ".join(c["problems"])))
+            continue
+        lines.append("| %s | %s | %g | %s | %.4f | %s | %s | %.4f | %s (%s) | %s | %s | %s |" % (
+            c["case"], c["hexahedra"], 1e3 * c["dt_s"], f(c["initial_curvature_term"], "%.2f"), c["jump_positive_s"],
+            f(c["opening_start_s"], "%.4f"), f(c["opening_ms"], "%.1f"), c["inversion_s"], f(c["closing_start_s"], "%.4f"),
+            f(c["closing_after_inversion_ms"], "%+.0f"), f(c["closing_ms"], "%.1f"), c["unconverged_steps"],
+            "yes" if c["within_thesis_ranges"] else "no: " + "; ".join(c["problems"])))
+    return lines
+
+
+def section_womersley(r):
+    """gtest's JSON output of validation.fsi.womersley: the figures are its recorded properties."""
+    cases = {c["name"]: c for suite in r.get("testsuites", []) for c in suite.get("testsuite", [])}
+    lines = ["### Womersley flow (pipe from Pulmo's own surface and mesh stages, pressure-driven, tangential inlet)", "",
+             "| run | hexahedra | mean flow | amplitude | phase [deg] | unconverged | pass marks | result |",
+             "|---|---|---|---|---|---|---|---|"]
+    marks = {"Alpha4WithinThreePercentAndThreeDegrees": "3 %, 3 deg", "Alpha10WithinFivePercentAndFiveDegrees": "5 %, 5 deg",
+             "InletTreatmentsCompared": "backflow mean below -30 %, tangential within 5 %"}
+    for test, mark in marks.items():
+        c = cases.get(test)
+        if not c:
+            continue
+        for key in sorted(k[:-len("_mean_error")] for k in c if k.endswith("_mean_error")):
+            lines.append("| %s | %s | %+.2f %% | %+.2f %% | %+.2f | %s | %s | %s |" % (
+                key, c[key + "_hexahedra"], 100 * float(c[key + "_mean_error"]), 100 * float(c[key + "_amplitude_error"]),
+                float(c[key + "_phase_error_deg"]), c[key + "_unconverged_steps"], mark,
+                "failed" if c.get("failures") else "passed"))
+        for key in sorted(k for k in c if k.endswith("_stopped")):
+            lines.append("| %s | | stopped: %s | | | | %s | %s |" % (key[:-len("_stopped")], c[key].replace("|", "/")[:200],
+                                                                   mark, "failed" if c.get("failures") else "passed"))
+    order = cases.get("Bdf1IsFirstOrderInTime")
+    if order:
+        diffs = sorted((int(k[len("difference_T"):]), float(v)) for k, v in order.items() if k.startswith("difference_T"))
+        rates = sorted((int(k.split("_")[1][1:]), float(v)) for k, v in order.items() if k.startswith("order_"))
+        lines += ["", "BDF1 against T/640 on the same mesh (tau_M's time scale fixed at T/40), complex-amplitude "
+                  "difference: " + ", ".join("T/%d %.4g" % d for d in diffs) + "; observed orders " +
+                  ", ".join("%.2f" % r for _, r in rates) + " (band 0.8-1.3): " +
+                  ("failed" if order.get("failures") else "passed")]
     return lines
 
 
@@ -140,6 +199,13 @@ def main():
     for key, name in (("inlet_treatments_demo", "patient-a, demo"), ("inlet_treatments_thesis", "patient-a, thesis mesh, dt 1 ms")):
         if results[key]:
             lines += section_inlet(name, results[key]) + [""]
+    if results["held_out"]:
+        lines += section_held_out(results["held_out"]) + [""]
+    if results["womersley"]:
+        lines += section_womersley(results["womersley"]) + [""]
+    if results["womersley_inlets"]:
+        lines += ["#### The inlet treatments on the Womersley pipe (alpha 4, T/40)", ""]
+        lines += section_womersley(results["womersley_inlets"])[2:] + [""]
     if results["tree_split"]:
         lines += section_tree(results["tree_split"], results["tree_iterations"]) + [""]
     if results["patient_resistance"]:

@@ -37,8 +37,23 @@ PetscErrorCode set_up(PC pc) {
   PetscCall(PCShellGetContext(pc, &wb));
   Mat amat = nullptr, pmat = nullptr;
   PetscCall(PCGetOperators(pc, &amat, &pmat));
+  // The outlets' diagonal from the current operator (R_k, or an RCR outlet's dt-dependent
+  // implicit resistance).
+  Mat a = nullptr, u = nullptr, v = nullptr;
+  Vec c = nullptr;
+  PetscCall(MatLRCGetMats(amat, &a, &u, &c, &v));
+  const PetscScalar* cv = nullptr;
+  PetscCall(VecGetArrayRead(c, &cv));
+  for (size_t j = 0; j < wb->c.size(); ++j) wb->c[j] = PetscRealPart(cv[j]);
+  PetscCall(VecRestoreArrayRead(c, &cv));
+  // The inner PC is rebuilt here and only here: it must stay the P of W = P^-1 U. Left to
+  // itself, its first PCApply after the matrix's values change rebuilds it (a new matrix
+  // state, and it does not see the KSP's reuse flag): every step paid a full fieldsplit and
+  // BoomerAMG set-up, and W belonged to an older P, so the correction was inconsistent.
+  PetscCall(PCSetReusePreconditioner(wb->inner, PETSC_FALSE));
   PetscCall(PCSetOperators(wb->inner, pmat, pmat));
   PetscCall(PCSetUp(wb->inner));
+  PetscCall(PCSetReusePreconditioner(wb->inner, PETSC_TRUE));
   const int m = static_cast<int>(wb->u.size());
   Eigen::MatrixXd s(m, m);
   for (int j = 0; j < m; ++j) {
@@ -77,10 +92,7 @@ void wrap_low_rank_preconditioner(KSP ksp, Mat op) {
   PULMO_PETSC(PetscObjectReference(reinterpret_cast<PetscObject>(wb->inner)));
   PetscInt m = 0;
   PULMO_PETSC(MatGetSize(u, nullptr, &m));
-  const PetscScalar* cv = nullptr;
-  PULMO_PETSC(VecGetArrayRead(c, &cv));
-  wb->c.assign(cv, cv + m);
-  PULMO_PETSC(VecRestoreArrayRead(c, &cv));
+  wb->c.resize(static_cast<size_t>(m));  // filled from the operator at each set-up
   for (PetscInt j = 0; j < m; ++j) {
     Vec column = nullptr, copy = nullptr;
     PULMO_PETSC(MatDenseGetColumnVecRead(u, j, &column));

@@ -27,6 +27,7 @@
 // (tau_M's time scale fixed at T/40 there, so that the spatial operator is the same).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -168,6 +169,17 @@ Errors run_womersley(double edge, double alpha, int steps_per_period, int period
               100 * e.mean, std::abs(num.amplitude), std::abs(exact.amplitude), 100 * e.amplitude, e.phase_deg,
               summary.value("unconverged_steps", -1));
   std::fflush(stdout);
+  // The figures go into gtest's JSON output (--gtest_output=json:..., validation.fsi.womersley),
+  // from which tests/validation/report.py writes the validation report.
+  std::string inlet = treatment;
+  std::replace(inlet.begin(), inlet.end(), ' ', '-');
+  const std::string key = fmt::format("alpha{:g}_T{}_{}{}", alpha, steps_per_period, inlet,
+                                      tau_steps_per_period ? fmt::format("_tau{}", tau_steps_per_period) : "");
+  ::testing::Test::RecordProperty(key + "_hexahedra", fmt::format("{}", p.mesh.n_cells()));
+  ::testing::Test::RecordProperty(key + "_mean_error", fmt::format("{:.6g}", e.mean));
+  ::testing::Test::RecordProperty(key + "_amplitude_error", fmt::format("{:.6g}", e.amplitude));
+  ::testing::Test::RecordProperty(key + "_phase_error_deg", fmt::format("{:.6g}", e.phase_deg));
+  ::testing::Test::RecordProperty(key + "_unconverged_steps", fmt::format("{}", summary.value("unconverged_steps", -1)));
   return e;
 }
 
@@ -213,6 +225,29 @@ TEST(Womersley, TheThesisBackflowInletLosesTheMeanFlow) {
   EXPECT_LT(e.mean, -0.30);
 }
 
+TEST(Womersley, InletTreatmentsCompared) {
+  if (!long_runs()) GTEST_SKIP() << "the inlet treatments' table runs under make validate (PULMO_FSI_LONG)";
+  // The table of solver/fsi/README.md "Pressure inlets": alpha 4, T/40, the 0.6 mm pipe,
+  // three periods, each treatment. 'none' is expected to stop (exit 3, the convergence gate)
+  // once the flow decelerates; what it did is recorded either way.
+  for (const std::string treatment : {"backflow", "total pressure", "tangential", "none"}) {
+    try {
+      const Errors e = run_womersley(0.0006, 4, 40, 3, treatment);
+      if (treatment == "backflow") {
+        EXPECT_LT(e.mean, -0.30);
+      }
+      if (treatment == "tangential") {
+        EXPECT_LT(std::abs(e.mean), 0.05);
+      }
+    } catch (const std::exception& error) {
+      ::testing::Test::RecordProperty("alpha4_T40_" + std::string(treatment == "total pressure" ? "total-pressure" : treatment) +
+                                          "_stopped",
+                                      error.what());
+      EXPECT_EQ(treatment, "none") << error.what();
+    }
+  }
+}
+
 TEST(Womersley, Alpha10WithinFivePercentAndFiveDegrees) {
   if (!long_runs()) GTEST_SKIP() << "alpha 10 runs under make validate (PULMO_FSI_LONG)";
   // Q1 / Q0 is only 8 / alpha^2 (G1 / G0) = 4 % here, so the start-up transient (0.21 s,
@@ -245,10 +280,13 @@ TEST(Womersley, Bdf1IsFirstOrderInTime) {
                 std::arg(e.numeric.amplitude / reference.numeric.amplitude) * 180 / M_PI,
                 e.numeric.mean / reference.numeric.mean - 1);
   }
+  for (size_t i = 0; i < errors.size(); ++i)
+    ::testing::Test::RecordProperty(fmt::format("difference_T{}", steps[i]), fmt::format("{:.6g}", errors[i]));
   for (size_t i = 1; i < errors.size(); ++i) {
     const double rate = std::log2(errors[i - 1] / errors[i]);
     std::printf("T/%d -> T/%d: complex amplitude difference to T/640 %.4g -> %.4g, observed order %.2f\n",
                 steps[i - 1], steps[i], errors[i - 1], errors[i], rate);
+    ::testing::Test::RecordProperty(fmt::format("order_T{}_T{}", steps[i - 1], steps[i]), fmt::format("{:.4g}", rate));
     EXPECT_GT(rate, 0.8);
     EXPECT_LT(rate, 1.3);
   }

@@ -21,3 +21,15 @@ pulmo_add_script_test(NAME validation.fsi-valve.dt_study.patient-a
           bash ${CMAKE_CURRENT_SOURCE_DIR}/full_fsi.sh ${CMAKE_BINARY_DIR} patient-a demo
   LABELS validation TIMEOUT 14400)
 set_tests_properties(validation.fsi-valve.dt_study.patient-a PROPERTIES SKIP_RETURN_CODE 77)
+# The shipped (patient-b) valve parameters held out: patient-a, the five generated patients
+# L1-L5 and patient-b as the reproduction, each through `make patient RES=demo` with no option
+# set, and patient-a at thesis resolution (dt = 0.1 ms) when its thesis inputs exist
+# (make patient CASE=data/cases/patient-a RES=thesis; PULMO_VALVE_INPUTS as for full_fsi.sh).
+# held_out.py tabulates the events against the thesis's ranges into
+# build/tests/fsi-valve-validation/held-out/held-out.json.
+if(TARGET pulmo-synth)
+  pulmo_add_script_test(NAME validation.fsi-valve.held_out
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/held_out.py ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}
+            ${CMAKE_BINARY_DIR}/tests/fsi-valve-validation/held-out
+    LABELS validation TIMEOUT 7200)
+endif()

@@ -15,8 +15,15 @@ endif()
 # Womersley flow at alpha 4 (0.5 mm surface edge) and 10, and BDF1's time-step study
 # (womersley_test.cpp).
 if(TARGET unit.fsi.womersley)
-  add_test(NAME validation.fsi.womersley COMMAND unit.fsi.womersley --gtest_filter=*Alpha4*:*Alpha10*:*FirstOrder*)
+  # gtest's JSON output carries the figures (RecordProperty) into tests/validation/report.py.
+  add_test(NAME validation.fsi.womersley COMMAND unit.fsi.womersley --gtest_filter=*Alpha4*:*Alpha10*:*FirstOrder*
+           --gtest_output=json:${CMAKE_BINARY_DIR}/tests/fsi-validation/womersley/womersley.json)
   set_tests_properties(validation.fsi.womersley PROPERTIES LABELS validation TIMEOUT 7200
+    ENVIRONMENT "${PULMO_TEST_ENV};PULMO_FSI_LONG=1")
+  # The inlet treatments on the pipe (solver/fsi/README.md "Pressure inlets"), about 6 minutes.
+  add_test(NAME validation.fsi.womersley_inlets COMMAND unit.fsi.womersley --gtest_filter=*InletTreatments*
+           --gtest_output=json:${CMAKE_BINARY_DIR}/tests/fsi-validation/womersley/inlets.json)
+  set_tests_properties(validation.fsi.womersley_inlets PROPERTIES LABELS validation TIMEOUT 3600
     ENVIRONMENT "${PULMO_TEST_ENV};PULMO_FSI_LONG=1")
 endif()
 # Scenario Trial (thesis 4.3) on the synthetic patients at demo resolution: runs the

@@ -14,19 +14,21 @@ set -euo pipefail
 build=$(cd "$1" && pwd) case=$2 res=${3:-demo} dt=${4:-}
 src=$(cd "$(dirname "$0")/../../.." && pwd)
 inputs="${PULMO_VALVE_INPUTS:-$src/runs}/$case/$res" work="$build/tests/fsi-validation/inlet-$case-$res${dt:+-dt$dt}"
-for f in hex.vtu valve.vtp circulation/bc.csv; do
+for f in hex.vtu valve.vtp circulation/bc.csv surface.quality.json; do
   [ -f "$inputs/$f" ] || { echo "inlet_treatments: no $inputs/$f (make patient CASE=data/cases/$case RES=$res first; skipped)"; exit 77; }
 done
 read -r -a prms <<< "$(MAKEFLAGS= make -s --no-print-directory -f "$src/pipeline/stages.mk" print-prm STAGE=fsi \
   CASE="$src/data/cases/$case" RES="$res")"
 args=(); for f in "${prms[@]}"; do args+=(--prm "$f"); done
 [ -n "$dt" ] && args+=(--set "time/time step=$dt")
+# every outlet at p_out, from the surface's own outlets (pipeline/outlet_models.py, as make patient does)
+pressure=$(python3 "$src/pipeline/outlet_models.py" pressure "$inputs/surface.quality.json")
 rm -rf "$work" && mkdir -p "$work"
 for v in backflow tangential "total pressure"; do
   out="$work/${v// /-}"
   mpirun --oversubscribe -np "${FSI_RANKS:-2}" "$build/bin/pulmo-fsi" --mesh "$inputs/hex.vtu" --valve "$inputs/valve.vtp" \
     --bc "$inputs/circulation/bc.csv" "${args[@]}" --set "boundary conditions/inlet treatment=$v" \
-    --set "boundary conditions/pressure=inlet: p_in; outlet_1: p_out; outlet_2: p_out" --set valve/motion=full-fsi \
+    --set "boundary conditions/pressure=$pressure" --set valve/motion=full-fsi \
     --set output/progress=false \
     -o "$out" > "$out.log" 2>&1 || { echo "inlet_treatments: pulmo-fsi with '$v' failed (see $out.log)"; exit 1; }
   "$build/bin/pulmo-post" --run "$out" -o "$out-post" --set images/enabled=false > "$out-post.log" 2>&1 ||
