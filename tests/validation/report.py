@@ -30,6 +30,7 @@ SOURCES = [
     ("tree_iterations", "validation.outlets.tree_split", "outlets-validation/tree/iterations.json"),
     ("patient_resistance", "validation.outlets.patient_resistance.patient-a",
      "outlets-validation/patient-a/patient-resistance.json"),
+    ("many_outlets", "validation.outlets.many_outlets", "outlets-validation/tree64/iterations.json"),
     ("held_out", "validation.fsi-valve.held_out", "fsi-valve-validation/held-out/held-out.json"),
     ("womersley", "validation.fsi.womersley", "fsi-validation/womersley/womersley.json"),
     ("womersley_inlets", "validation.fsi.womersley_inlets", "fsi-validation/womersley/inlets.json"),
@@ -147,7 +148,8 @@ def section_womersley(r):
                 float(c[key + "_phase_error_deg"]), c[key + "_unconverged_steps"], mark,
                 "failed" if c.get("failures") else "passed"))
         for key in sorted(k for k in c if k.endswith("_stopped")):
-            lines.append("| %s | | stopped: %s | | | | %s | %s |" % (key[:-len("_stopped")], c[key].replace("|", "/")[:200],
+            said = next((ln for ln in c[key].splitlines() if "numerical failure" in ln or "error" in ln), c[key].splitlines()[0])
+            lines.append("| %s | | stopped: %s | | | | %s | %s |" % (key[:-len("_stopped")], said.replace("|", "/"),
                                                                    mark, "failed" if c.get("failures") else "passed"))
     order = cases.get("Bdf1IsFirstOrderInTime")
     if order:
@@ -208,6 +210,15 @@ def main():
         lines += section_womersley(results["womersley_inlets"])[2:] + [""]
     if results["tree_split"]:
         lines += section_tree(results["tree_split"], results["tree_iterations"]) + [""]
+    if results["many_outlets"]:
+        m = results["many_outlets"]
+        k, h, t = m["krylov_its_mean"], m["krylov_its_mean_second_half"], m["solve_s_per_step"]
+        lines += ["### A %d-outlet tree (pulmo-synth, %d hexahedra), resistance against pressure outlets on the same flow "
+                  "history" % (m["outlets"], m["cells"]), "",
+                  "%d steps: GMRES iterations per step %.1f against %.1f (ratio %.2f), second half %.1f against %.1f; "
+                  "solve %.2f against %.2f s per step; inflows differ by %.2g of the peak; unconverged %s" % (
+                      m["steps"], k["resistance"], k["matched"], k["resistance"] / k["matched"], h["resistance"],
+                      h["matched"], t["resistance"], t["matched"], m["inflow_gap_to_peak"], m["unconverged_steps"]), ""]
     if results["patient_resistance"]:
         lines += ["### Patient-a, Murray resistance outlets against equal pressures", "",
                   "| outlets | opening | closing | peak inflow [mL/s] | systolic mean outlet pressure [mmHg] | unconverged |",
@@ -221,7 +232,7 @@ def main():
     os.makedirs(out, exist_ok=True)
     json.dump(relative({"sources": made, "results": results}, prefixes), open(os.path.join(out, "report.json"), "w"),
               indent=1)
-    open(os.path.join(out, "report.md"), "w").write("\n".join(lines) + "\n")
+    open(os.path.join(out, "report.md"), "w").write(relative("\n".join(lines) + "\n", prefixes))
     print("validation report: %s/report.md (%d of %d results present)" % (out, sum(v is not None for v in results.values()),
                                                                            len(results)))
 

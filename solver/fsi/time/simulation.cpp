@@ -559,7 +559,8 @@ std::string Simulation::likely_divergence_cause() const {
   }
   if (!cause.empty())
     return "likely cause: " + cause +
-           "; set 'boundary conditions/inlet treatment' = total pressure for an inlet, or a backflow beta > 0";
+           "; for a pressure inlet set 'boundary conditions/inlet treatment' = tangential (or backflow, the "
+           "thesis's), elsewhere a backflow beta > 0";
   return "likely causes: a time step too large for the flow, or a mesh or valve the solver cannot resolve; the "
          "monitor's krylov_its column shows when the solves began to slow";
 }

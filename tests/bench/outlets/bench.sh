@@ -2,8 +2,8 @@
 # bench.sh BUILD_DIR WORK_DIR: the cost of the outlets' implicit coupling (issue 21). The
 # tree case's demo mesh (data/cases/tree through pipeline/stages.mk up to tet2hex, reused when
 # up to date), 2 ranks, a steady 300 Pa inlet, STEPS steps of 20 ms from rest (default 10):
-#   - pressure outlets at fixed pressures (the pressures of the resistance run's end);
 #   - Murray resistance outlets (MATLRC operator, Woodbury-corrected SIMPLE, the default);
+#   - pressure outlets replaying that run's outlet pressures (the same flow history);
 #   - the same without the Woodbury correction (linear solver/outlet correction = false).
 # Per run the medians over the steps after the first of assembly, preconditioner set-up,
 # solve, GMRES iterations and solve time per iteration (report.py). Prints a Markdown
@@ -34,13 +34,11 @@ run() {  # run NAME [--set ...]
 }
 run resistance --set "boundary conditions/resistance=$resistance"
 run resistance-uncorrected --set "boundary conditions/resistance=$resistance" --set "linear solver/outlet correction=false"
-# pressure outlets at the pressures the resistance run ended with: the same flow at the end
-matched=$(python3 - "$work/resistance/summary.json" "$resistance" <<'PY'
-import json, sys
-b = json.load(open(sys.argv[1]))["boundaries"]
-r = dict((k.strip(), float(v)) for k, v in (e.split(":") for e in sys.argv[2].split(";") if e.strip()))
-print("; ".join("%s: %.6g" % (n, r[n] * b[n]["flow_rate"]) for n in r))
-PY
-)
-run pressure --set "boundary conditions/pressure=inlet: 300; $matched"
+# pressure outlets replaying the resistance run's outlet pressures step by step (bc.csv columns
+# p_k(t) = R_k Q_k(t)) with the same GMRES settings: the same flow history, so that the
+# difference is the coupling's cost alone
+replay=$(python3 "$src/tests/validation/outlets/replay_bc.py" "$work/resistance/monitor.csv" "$resistance" \
+  "$work/replay-bc.csv")
+run pressure --bc "$work/replay-bc.csv" --set "boundary conditions/pressure=inlet: 300; $replay" \
+  --set "linear solver/petsc options=-ksp_pc_side right -ksp_norm_type unpreconditioned"
 /usr/bin/python3 "$here/report.py" "$work" "$steps"

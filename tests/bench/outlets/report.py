@@ -10,7 +10,7 @@ import statistics
 import sys
 
 work, steps = sys.argv[1], int(sys.argv[2])
-RUNS = [("pressure", "pressure outlets (fixed pressures)"),
+RUNS = [("pressure", "pressure outlets replaying the resistance run's outlet pressures"),
         ("resistance", "resistance outlets, Woodbury-corrected SIMPLE (default)"),
         ("resistance-uncorrected", "resistance outlets, SIMPLE without the correction")]
 out, lines = {}, []

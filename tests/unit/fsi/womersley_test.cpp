@@ -240,10 +240,18 @@ TEST(Womersley, InletTreatmentsCompared) {
         EXPECT_LT(std::abs(e.mean), 0.05);
       }
     } catch (const std::exception& error) {
+      // the stage's own message, without the command line and the log around it
+      std::string message = error.what();
+      const size_t at = message.find("pulmo-fsi: numerical failure");
+      if (at != std::string::npos) message = message.substr(at, message.find('\n', at) - at);
       ::testing::Test::RecordProperty("alpha4_T40_" + std::string(treatment == "total pressure" ? "total-pressure" : treatment) +
                                           "_stopped",
-                                      error.what());
+                                      message);
       EXPECT_EQ(treatment, "none") << error.what();
+      // the convergence gate stops it and names the cause (issue 19, item 2)
+      EXPECT_NE(std::string(error.what()).find("numerical failure"), std::string::npos) << error.what();
+      EXPECT_NE(std::string(error.what()).find("inflow through the traction boundary 'inlet'"), std::string::npos)
+          << error.what();
     }
   }
 }

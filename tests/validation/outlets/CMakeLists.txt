@@ -11,3 +11,9 @@ pulmo_add_script_test(NAME validation.outlets.patient_resistance.patient-a
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/patient_resistance.sh ${CMAKE_BINARY_DIR} patient-a
   LABELS validation TIMEOUT 3600)
 set_tests_properties(validation.outlets.patient_resistance.patient-a PROPERTIES SKIP_RETURN_CODE 77)
+# Resistance outlets on a 64-outlet tree made by pulmo-synth: the GMRES iterations against
+# pressure outlets on the same flow history (many_outlets.sh, about 30 minutes).
+pulmo_add_script_test(NAME validation.outlets.many_outlets
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/many_outlets.sh ${CMAKE_BINARY_DIR}
+  LABELS validation TIMEOUT 7200)
+set_tests_properties(validation.outlets.many_outlets PROPERTIES SKIP_RETURN_CODE 77)
