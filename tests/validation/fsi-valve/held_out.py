@@ -29,7 +29,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "landmarks"))
-from seven_patients import GENERATED  # noqa: E402
+from seven_patients import GENERATED, synth_command  # noqa: E402
 # the pressure jump's sign changes as the calibration and full_fsi_checks.py find them
 sys.path.insert(0, os.path.join(HERE, "..", "..", "..", "solver", "fsi", "valve", "calibrate"))
 from calibrate_valve import inversions, read_csv  # noqa: E402
@@ -37,16 +37,12 @@ from calibrate_valve import inversions, read_csv  # noqa: E402
 OPENING_MS, CLOSING_MS = (40.0, 110.0), (25.0, 60.0)
 
 
-def generate(synth, case_dir, settings, mesh_seed, landmarks_seed):
+def generate(bindir, case_dir, settings, mesh_seed, landmarks_seed):
     """A bare generated surface: pulmo-synth's answers (landmarks, truth aside) removed."""
     if os.path.exists(os.path.join(case_dir, "artery-open.stl")):
         return
     shutil.rmtree(case_dir, ignore_errors=True)
-    cmd = [synth, "artery", "-q", "--preset", "patient-a", "--set", "mesh/seed=%d" % mesh_seed,
-           "--set", "landmarks/seed=%d" % landmarks_seed]
-    for kv in settings.split():
-        cmd += ["--set", "artery/" + kv]
-    subprocess.run(cmd + ["-o", case_dir], check=True)
+    subprocess.run(synth_command(bindir, settings, mesh_seed, landmarks_seed, case_dir), check=True)
     for name in os.listdir(case_dir):
         if name.startswith("landmarks.json") or name.endswith((".provenance.json", ".used.prm")) \
                 or name == "artery-open.vtp":
@@ -143,7 +139,7 @@ def main():
              ("patient-b (reproduction)", os.path.join(src, "data", "cases", "patient-b"))]
     for name, settings, mesh_seed, landmarks_seed in GENERATED:
         case_dir = os.path.join(work, "cases", name)
-        generate(os.path.join(build, "bin", "pulmo-synth"), case_dir, settings, mesh_seed, landmarks_seed)
+        generate(os.path.join(build, "bin"), case_dir, settings, mesh_seed, landmarks_seed)
         cases.append((name, case_dir))
     rows = []
     for name, case_dir in cases:

@@ -38,6 +38,15 @@ GENERATED = [
 MARKS = {"centre_mm": 1.0, "axis_deg": 3.0, "commissure_deg": 5.0, "attachment_mm": 0.3, "max_signed_mm": 0.0}
 
 
+def synth_command(bindir, settings, mesh_seed, landmarks_seed, out):
+    """pulmo-synth for one generated patient (--preset patient-a with its artery/ settings)."""
+    cmd = [os.path.join(bindir, "pulmo-synth"), "artery", "-q", "--preset", "patient-a",
+           "--set", "mesh/seed=%d" % mesh_seed, "--set", "landmarks/seed=%d" % landmarks_seed]
+    for kv in settings.split():
+        cmd += ["--set", "artery/" + kv]
+    return cmd + ["-o", out]
+
+
 def run(cmd, log):
     t0 = time.time()
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -94,11 +103,7 @@ def main():
         open(log, "w").close()
         row = {"patient": name, "settings": gen[0] if gen else "data/cases/" + name}
         if gen:
-            cmd = [b("pulmo-synth"), "artery", "-q", "--preset", "patient-a",
-                   "--set", "mesh/seed=%d" % gen[1], "--set", "landmarks/seed=%d" % gen[2]]
-            for kv in gen[0].split():
-                cmd += ["--set", "artery/" + kv]
-            rc, _, _ = run(cmd + ["-o", d], log)
+            rc, _, _ = run(synth_command(bindir, gen[0], gen[1], gen[2], d), log)
             if rc != 0:
                 row["failure"] = "pulmo-synth exit %d" % rc
                 rows.append(row)

@@ -20,12 +20,9 @@ fi
 echo "many_outlets: meshing (make -f pipeline/stages.mk tet2hex, $(date +%H:%M:%S))"
 MAKEFLAGS= make -s --no-print-directory -f "$src/pipeline/stages.mk" BUILD="$build" CASE="$case_dir" RES=demo \
   RUNS="$work/runs" tet2hex > "$work/mesh.log" 2>&1 || { echo "many_outlets: meshing failed (see $work/mesh.log)"; exit 1; }
-rm -rf "$work/circulation"
-"$build/bin/pulmo-circulation" --preset pulmo-thesis --set output/plot=false -q -o "$work/circulation"
-resistance=$(python3 "$src/pipeline/outlet_models.py" resistance "$inputs/surface.quality.json" "$work/circulation/summary.json")
-outlets=$(python3 "$src/pipeline/outlet_models.py" pressure "$inputs/surface.quality.json" | sed 's/p_in/DP/; s/p_out/0/g')
 tag=many_outlets OUTLET_RUN_END=${OUTLET_RUN_END:-0.6}
 . "$src/tests/validation/outlets/outlet_runs.sh"
+murray_outlets
 echo "many_outlets: resistance outlets ($(date +%H:%M:%S))"
 run resistance 300 --set "boundary conditions/resistance=$resistance"
 echo "many_outlets: pressure outlets replaying them ($(date +%H:%M:%S))"

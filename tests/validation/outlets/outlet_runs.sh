@@ -4,6 +4,16 @@
 # outlets (the pressure map with DP for the inlet's pressure and 0 at the outlets), tag (the
 # message prefix); OUTLET_RUN_END (end time, default 2 s; steps of 20 ms from rest).
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# murray_outlets: the pulmo-thesis circulation into WORK/circulation, then `resistance` (Murray
+# resistances of its R_AR,PUL, pipeline/outlet_models.py) and `outlets` (every outlet at 0,
+# the inlet at DP) for the surface of $inputs.
+murray_outlets() {
+  rm -rf "$work/circulation"
+  "$build/bin/pulmo-circulation" --preset pulmo-thesis --set output/plot=false -q -o "$work/circulation"
+  resistance=$(python3 "$src/pipeline/outlet_models.py" resistance "$inputs/surface.quality.json" \
+    "$work/circulation/summary.json")
+  outlets=$(python3 "$src/pipeline/outlet_models.py" pressure "$inputs/surface.quality.json" | sed 's/p_in/DP/; s/p_out/0/g')
+}
 run() {  # run NAME DP [--set ...]: reused when its summary.json exists and the settings match (NAME.key)
   local name=$1 dp=$2; shift 2
   local key

@@ -18,13 +18,11 @@ inputs="$src/runs/tree/demo" work="$build/tests/outlets-validation/tree"
 for f in "$inputs/hex.vtu" "$inputs/surface.quality.json"; do
   [ -f "$f" ] || { echo "tree_split: no $f (make patient CASE=data/cases/tree RES=demo first; skipped)"; exit 77; }
 done
-mkdir -p "$work" && rm -rf "$work/circulation"
-"$build/bin/pulmo-circulation" --preset pulmo-thesis --set output/plot=false -q -o "$work/circulation"
-resistance=$(python3 "$src/pipeline/outlet_models.py" resistance "$inputs/surface.quality.json" "$work/circulation/summary.json")
-outlets=$(python3 "$src/pipeline/outlet_models.py" pressure "$inputs/surface.quality.json" | sed 's/p_in/DP/; s/p_out/0/g')
-dp_resistance=300 dp_low=30 dp_equal=10  # [Pa]: about 70 and 7 mL/s through R_AR,PUL; equal pressures at about 19
+mkdir -p "$work"
 tag=tree_split
 . "$src/tests/validation/outlets/outlet_runs.sh"
+murray_outlets
+dp_resistance=300 dp_low=30 dp_equal=10  # [Pa]: about 70 and 7 mL/s through R_AR,PUL; equal pressures at about 19
 run resistance "$dp_resistance" --set "boundary conditions/resistance=$resistance"
 run resistance-low "$dp_low" --set "boundary conditions/resistance=$resistance"
 run equal "$dp_equal"
