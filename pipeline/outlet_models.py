@@ -3,9 +3,10 @@
 (surface.quality.json: name, tag, area) and the circulation's pulmonary arterial
 compartment (circulation/summary.json: R_AR, C_AR). Standard library only.
 
-  outlet_models.py pressure QUALITY [--outlets pressure|resistance|rcr]
+  outlet_models.py pressure QUALITY [--outlets pressure|resistance|rcr] [--coupling one-way|two-way]
       'boundary conditions/pressure': inlet (tag 2) p_in; every outlet p_out (pressure
-      outlets, the thesis) or p_ven (resistance and RCR outlets: their distal pressure).
+      outlets, the thesis) or p_ven (resistance and RCR outlets: their distal pressure),
+      bc.csv's columns. Two-way coupling: the 0D model's p_RV, p_AR_PUL and p_VEN_PUL.
   outlet_models.py resistance QUALITY CIRCULATION_SUMMARY [--split murray|FILE]
       'boundary conditions/resistance': R_k split from R_AR,PUL so that the outlets in
       parallel make R_AR,PUL: Murray's law R_k ~ A_k^(-3/2) (the default), or a given flow
@@ -63,6 +64,7 @@ def main():
     ap.add_argument("quality")
     ap.add_argument("summary", nargs="?")
     ap.add_argument("--outlets", choices=["pressure", "resistance", "rcr"], default="pressure")
+    ap.add_argument("--coupling", choices=["one-way", "two-way"], default="one-way")
     ap.add_argument("--split", default="murray")
     ap.add_argument("--proximal-fraction", type=float, default=0.1)
     ap.add_argument("--total", type=float, help="the outlets' total resistance [Pa s/m^3] instead of R_AR,PUL")
@@ -70,8 +72,13 @@ def main():
     c = caps(a.quality)
     outlets = [x for x in c if x["tag"] != INLET_TAG]
     if a.what == "pressure":
-        distal = "p_out" if a.outlets == "pressure" else "p_ven"
-        print("; ".join(x["name"] + (": p_in" if x["tag"] == INLET_TAG else ": " + distal) for x in c))
+        two_way = a.coupling == "two-way"
+        inlet = "p_RV" if two_way else "p_in"
+        if a.outlets == "pressure":
+            distal = "p_AR_PUL" if two_way else "p_out"
+        else:
+            distal = "p_VEN_PUL" if two_way else "p_ven"
+        print("; ".join(x["name"] + (": " + inlet if x["tag"] == INLET_TAG else ": " + distal) for x in c))
         return
     if not a.summary and not (a.what == "resistance" and a.total):
         sys.exit("outlet_models: %s needs the circulation's summary.json" % a.what)

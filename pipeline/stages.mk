@@ -46,6 +46,10 @@ FSI_PRESSURE :=
 # (murray: R_k ~ A_k^(-3/2), or a JSON file of flow shares); pipeline/outlet_models.py.
 OUTLETS := pressure
 OUTLET_SPLIT := murray
+# The 3D-0D coupling: one-way (bc.csv's pressures, the thesis) or two-way (the 0D model of
+# circulation/ advanced with the 3D flows; solver/fsi/README.md 'Two-way coupling'). A
+# two-way run writes fsi-two-way/ and post-two-way/ beside the one-way fsi/ and post/.
+COUPLING := one-way
 -include $(CASE_DIR)/case.mk
 
 # A run keeps going on a half-written output of a failed stage never: delete it.
@@ -68,8 +72,9 @@ say = @echo "== [$(CASE_NAME)/$(RES) $$(date +%H:%M:%S)] $(1)"
 
 .PHONY: patient circulation landmarks surface tetmesh tet2hex valve-place valve-open fsi post \
         trial cycle sweep calibrate calibrate-valve print-prm
-patient: $(RUN)/post/report.html
-	@echo "== [$(CASE_NAME)/$(RES)] done: report in $(RUN)/post/report.html"
+COUPLED := $(if $(filter two-way,$(COUPLING)),-two-way)
+patient: $(RUN)/post$(COUPLED)/report.html
+	@echo "== [$(CASE_NAME)/$(RES)] done: report in $(RUN)/post$(COUPLED)/report.html"
 circulation: $(RUN)/circulation/bc.csv
 landmarks: $(LANDMARKS)
 surface: $(RUN)/surface.vtp
@@ -77,8 +82,8 @@ tetmesh: $(RUN)/tet.vtu
 tet2hex: $(RUN)/hex.vtu
 valve-place: $(RUN)/valve-closed.vtp
 valve-open: $(RUN)/valve.vtp
-fsi: $(RUN)/fsi/summary.json
-post: $(RUN)/post/report.html
+fsi: $(RUN)/fsi$(COUPLED)/summary.json
+post: $(RUN)/post$(COUPLED)/report.html
 
 $(RUN):
 	@mkdir -p $@
@@ -136,7 +141,10 @@ $(RUN)/valve.vtp: $(RUN)/valve-closed.vtp $(TEMPLATE) $(RUN)/surface.vtp $(call 
 # (p_ven for modelled outlets); outlet_flags: their resistances or RCR values, from the cap
 # areas and the circulation's R_AR,PUL and C_AR,PUL.
 OUTLETS_PY = python3 $(TOP)/pipeline/outlet_models.py
-pressure_map = $(if $(FSI_PRESSURE),$(FSI_PRESSURE),$$($(OUTLETS_PY) pressure $(RUN)/surface.quality.json --outlets $(OUTLETS)))
+pressure_map = $(if $(FSI_PRESSURE),$(FSI_PRESSURE),$$($(OUTLETS_PY) pressure $(RUN)/surface.quality.json --outlets $(OUTLETS) \
+  --coupling $(COUPLING)))
+coupling_flags = $(if $(COUPLED),--set circulation/coupling=two-way \
+  --set "circulation/parameter file=$(RUN)/circulation/circulation.used.prm")
 outlet_flags = $(if $(filter resistance rcr,$(OUTLETS)),--set "boundary conditions/$(OUTLETS)=$$($(OUTLETS_PY) $(OUTLETS) \
   $(RUN)/surface.quality.json $(1) --split $(OUTLET_SPLIT))")
 
@@ -148,19 +156,20 @@ $(3)/summary.json: $(RUN)/hex.vtu $(RUN)/valve.vtp $(RUN)/circulation/bc.csv $(c
 	$(MPIRUN) $(BIN)/pulmo-fsi --mesh $(RUN)/hex.vtu --valve $(RUN)/valve.vtp \
 	  --bc $(RUN)/circulation/bc.csv $(call prm_flag,$(2)) \
 	  --set "boundary conditions/pressure=$$(pressure_map)" $$(call outlet_flags,$(RUN)/circulation/summary.json) \
-	  $(if $(filter fsi,$(1)),$(if $(VALVE),--set valve/motion=$(VALVE))) -o $(3)
+	  $$(coupling_flags) $(if $(filter fsi,$(1)),$(if $(VALVE),--set valve/motion=$(VALVE))) -o $(3)
 endef
 
 # post_run(name, fsi folder, post folder)
 define post_run
 $(3)/report.html: $(2)/summary.json $(RUN)/hex.vtu $(call prm_of,post)
 	$$(call say,$(1): WSS + Q-criterion + pressure jumps + images + report (thesis 4.3-4.5))
-	$(XVFB) $(BIN)/pulmo-post --run $(2) --mesh $(RUN)/hex.vtu $(call prm_flag,post) \
+	$(XVFB) $(BIN)/pulmo-post --run $(2) --mesh $(RUN)/hex.vtu --circulation $(RUN)/circulation/circulation.csv \
+	  $(call prm_flag,post) \
 	  --set "report/case=$(CASE_NAME) ($(RES))" -o $(3)
 endef
 
-$(eval $(call fsi_run,fsi,fsi,$(RUN)/fsi))
-$(eval $(call post_run,post,$(RUN)/fsi,$(RUN)/post))
+$(eval $(call fsi_run,fsi,fsi,$(RUN)/fsi$(COUPLED)))
+$(eval $(call post_run,post,$(RUN)/fsi$(COUPLED),$(RUN)/post$(COUPLED)))
 
 # Scenario Trial (thesis 4.3): prescribed instantaneous opening/closing (Table 4.2).
 $(eval $(call fsi_run,trial,fsi-trial,$(RUN)/trial))

@@ -66,6 +66,8 @@ int main(int argc, char** argv) {
   // A folder, so not a Stage::input (those are files); its files go into provenance.
   stage.cli().add_option("--run", paths.run, "the pulmo-fsi run folder")->required();
   stage.input("--mesh", paths.mesh, "the hex .vtu the solver read (default: named in RUN/fsi.provenance.json)", false);
+  stage.input("--circulation", paths.circulation,
+              "the 0D model alone, pulmo-circulation's circulation.csv: its Q_PV beside the 3D inflow", false);
   stage.output("-o,--output", paths.out, "output folder");
   const int code = stage.run(argc, argv, [&] {
     pulmo::post::ProvenanceHooks hooks;

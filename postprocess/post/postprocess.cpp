@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -342,11 +343,76 @@ std::vector<PlotEntry> write_plots(const fs::path& tmp, const StepTables& t, con
     if (monitor->has("c"))
       plot("monitor.csv", *monitor, {{"c", "c", 1}}, "valve opening coefficient c(t) (thesis fig. 4.11)", "c [-]",
            "opening_coefficient");
+    if (monitor->has("0d_V_RV")) {
+      // Two-way coupling: the 3D flows as the 0D model took them beside its own; a 3D flow
+      // that is zero throughout (no outlet of that kind) is left out.
+      const auto used = [&](const char* c) {
+        const auto& v = monitor->column(c);
+        return std::any_of(v.begin(), v.end(), [](double x) { return x != 0; });
+      };
+      std::vector<PlotSeries> flows = {{"0d_Q_valve", "3D inflow (V_RV drains it)", 1}};
+      if (used("0d_Q_arterial")) flows.push_back({"0d_Q_arterial", "3D outflow (fills C_AR,PUL)", 1});
+      if (used("0d_Q_venous"))
+        flows.push_back({"0d_Q_venous", "3D distal outflow (fills C_VEN,PUL)", 1});
+      flows.push_back({"0d_Q_TV", "0D Q_TV (fills V_RV)", 1});
+      flows.push_back({"0d_Q_AR_PUL", "0D Q_AR,PUL", 1});
+      plot("monitor.csv", *monitor, flows, "3D and 0D flows, two-way coupling (thesis figs. 4.4, 4.7)", "[mL/s]",
+           "coupled_flows");
+      plot("monitor.csv", *monitor,
+           {{"0d_p_RV", "0D p_RV (the inlet's)", 1}, {"0d_p_AR_PUL", "0D p_AR,PUL", 1},
+            {"0d_p_VEN_PUL", "0D p_VEN,PUL", 1}},
+           "0D pressures, two-way coupling", "[mmHg]", "coupled_pressures");
+      plot("monitor.csv", *monitor, {{"0d_V_RV", "0D V_RV", 1}}, "right-ventricular volume, two-way coupling",
+           "[mL]", "coupled_volume");
+    }
     if (monitor->has("ode_fluid"))
       plot("monitor.csv", *monitor, {{"ode_fluid", "fluid stress jump term", 1}},
            "transvalvular fluid stress jump (thesis fig. 4.13)", "[N]", "fluid_stress_jump");
   }
   return plots;
+}
+
+// The 3D inflow (monitor.csv's Q_inlet, into the domain) beside the 0D model's own
+// pulmonary-valve flow Q_PV (circulation.csv, one beat, taken at t mod T), both in mL/s, as
+// `tmp`/inflow_3d_0d.csv and its plot: how far the 3D artery's inflow is from the flow the
+// 0D model gives with the same pressures (one-way), or from the 0D model alone (two-way).
+// The --circulation table, read and checked before any work.
+Table read_circulation_table(const std::string& file) {
+  require_input(fs::is_regular_file(file), fmt::format("--circulation {}: no such file", file));
+  const Table zero_d = read_csv(file);
+  require_input(zero_d.has("t") && zero_d.has("Q_PV") && zero_d.rows() > 1,
+                fmt::format("--circulation {}: not a pulmo-circulation circulation.csv (needs columns t and Q_PV)", file));
+  return zero_d;
+}
+
+std::vector<PlotEntry> plot_inflow_against_0d(const fs::path& tmp, const Table& monitor, const Table& zero_d,
+                                              const std::string& file) {
+  if (!monitor.has("Q_inlet")) {
+    log::warning("--circulation {}: the run has no boundary named 'inlet'; no 3D-0D inflow plot", file);
+    return {};
+  }
+  const double period = zero_d.column("t").back();
+  Table out;
+  const std::vector<double> t = monitor.column("t");
+  std::vector<double> q3(t.size()), q0(t.size());
+  for (size_t i = 0; i < t.size(); ++i) {
+    q3[i] = -1e6 * monitor.column("Q_inlet")[i];
+    q0[i] = interpolate(zero_d, "Q_PV", std::fmod(t[i], period));
+  }
+  out.add_column("t", t);
+  out.add_column("Q_3D_inflow", q3);
+  out.add_column("Q_PV_0D_alone", q0);
+  write_csv(out, (tmp / "inflow_3d_0d.csv").string());
+  PlotSpec spec;
+  spec.folder = tmp.string();
+  spec.csv = "inflow_3d_0d.csv";
+  spec.columns = out.columns();
+  spec.series = {{"Q_3D_inflow", "3D inflow (this run)", 1}, {"Q_PV_0D_alone", "0D model alone: Q_PV", 1}};
+  spec.title = "inlet flow rate, 3D against the 0D model (thesis figs. 4.4, 4.7)";
+  spec.y_label = "[mL/s]";
+  spec.png = "plots/inflow_3d_0d.png";
+  plot_png(spec);
+  return {{spec.title, spec.png}};
 }
 
 // ---- The steps of postprocess_run, in order ----
@@ -967,6 +1033,8 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
   const bool images = p.get_bool("images/enabled");
   const auto image_steps = images ? select_image_steps(in.run, steps, p) : std::vector<size_t>{};
   check_output_and_display(paths, images);
+  std::optional<Table> zero_d;
+  if (!paths.circulation.empty()) zero_d = read_circulation_table(paths.circulation);
   const double mu = viscosity_of(p, in.run, facts);
   const MeshTools tools(in.run, in.faces, p);
   const Probes probes = place_probes(p, in, steps, tools);
@@ -992,6 +1060,10 @@ json postprocess_run(const Parameters& p, const PostPaths& paths, const Provenan
   SolverRecords solver = copy_solver_records(in.run, staging.path());
   const StepTables tables{records.boundaries, records.cvs, records.bench, records.wss_stats};
   auto plots = write_plots(staging.path(), tables, in.faces, solver.monitor.get());
+  if (zero_d && solver.monitor) {
+    const auto extra = plot_inflow_against_0d(staging.path(), *solver.monitor, *zero_d, paths.circulation);
+    plots.insert(plots.end(), extra.begin(), extra.end());
+  }
   const size_t plot_count = plots.size();
   const json result = run_result(p, in, probes, records, wall, steps.size(), mu);
   write_text_file((staging.path() / "post.json").string(), result.dump(2) + "\n");

@@ -20,6 +20,9 @@ struct PostPaths {
   std::string run;   // the pulmo-fsi run folder
   std::string mesh;  // the hex .vtu the solver read ("" = from RUN/fsi.provenance.json)
   std::string out;   // output folder
+  // pulmo-circulation's circulation.csv (the 0D model alone, one beat), optional: its Q_PV
+  // is plotted against the 3D inflow (thesis figs. 4.4, 4.7 with the 0D curve).
+  std::string circulation;
 };
 
 // Provenance hooks from the Stage (each may be empty): `write_sidecars(path)` writes

@@ -13,6 +13,6 @@ configure_file(thesis_preset.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/thesis_preset.cp
 
 pulmo_add_library(NAME pulmo_circulation
   SOURCES model.cpp simulate.cpp parameters.cpp analysis.cpp outputs.cpp calibrate.cpp
-          sweep.cpp ${CMAKE_CURRENT_BINARY_DIR}/thesis_preset.cpp
+          sweep.cpp coupling.cpp ${CMAKE_CURRENT_BINARY_DIR}/thesis_preset.cpp
   LIBS pulmo_pipeline)
 pulmo_add_stage(NAME pulmo-circulation SOURCES main.cpp LIBS pulmo_circulation)

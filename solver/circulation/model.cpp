@@ -98,19 +98,28 @@ Algebraic PreparedModel::algebraic(double t, const State& y) const {
   return a;
 }
 
-State PreparedModel::rhs(double t, const State& y) const {
+State PreparedModel::rhs(double t, const State& y) const { return rhs(t, y, nullptr); }
+
+State PreparedModel::rhs(double t, const State& y, const ExternalFlows& external) const {
+  return rhs(t, y, &external);
+}
+
+State PreparedModel::rhs(double t, const State& y, const ExternalFlows* external) const {
   const Algebraic a = algebraic(t, y);
+  const double q_rv_out = external ? external->valve : a.Q_PV;
+  const double q_ar_in = external ? external->arterial : a.Q_PV;
+  const double q_ven_in = y[Q_AR_PUL] + (external ? external->venous : 0.0);
   const Circuit& s = m_.systemic;
   const Circuit& p = m_.pulmonary;
   State d{};
   d[V_LA] = y[Q_VEN_PUL] - a.Q_MV;
   d[V_LV] = a.Q_MV - a.Q_AV;
   d[V_RA] = y[Q_VEN_SYS] - a.Q_TV;
-  d[V_RV] = a.Q_TV - a.Q_PV;
+  d[V_RV] = a.Q_TV - q_rv_out;
   d[p_AR_SYS] = (a.Q_AV - y[Q_AR_SYS]) / s.C_AR;
   d[p_VEN_SYS] = (y[Q_AR_SYS] - y[Q_VEN_SYS]) / s.C_VEN;
-  d[p_AR_PUL] = (a.Q_PV - y[Q_AR_PUL]) / p.C_AR;
-  d[p_VEN_PUL] = (y[Q_AR_PUL] - y[Q_VEN_PUL]) / p.C_VEN;
+  d[p_AR_PUL] = (q_ar_in - y[Q_AR_PUL]) / p.C_AR;
+  d[p_VEN_PUL] = (q_ven_in - y[Q_VEN_PUL]) / p.C_VEN;
   d[Q_AR_SYS] = -(s.R_AR * y[Q_AR_SYS] + y[p_VEN_SYS] - y[p_AR_SYS]) / s.L_AR;
   d[Q_VEN_SYS] = -(s.R_VEN * y[Q_VEN_SYS] + a.p_RA - y[p_VEN_SYS]) / s.L_VEN;
   d[Q_AR_PUL] = -(p.R_AR * y[Q_AR_PUL] + y[p_VEN_PUL] - y[p_AR_PUL]) / p.L_AR;

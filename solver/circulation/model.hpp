@@ -80,6 +80,15 @@ Algebraic algebraic(const Model& m, double t, const State& y);
 // dy/dt at (t, y).
 State rhs(const Model& m, double t, const State& y);
 
+// The flows a 3D domain sets when it replaces the pulmonary valve and the proximal artery
+// (pulmo-fsi, 'circulation/coupling' = two-way) [mL/s]: `valve` leaves V_RV in place of
+// Q_PV, `arterial` (the pressure outlets' total) enters C_AR,PUL in place of Q_PV, and
+// `venous` (the resistance and RCR outlets' total distal flow) enters C_VEN,PUL beside
+// Q_AR,PUL. The equations stay the ones below: only those three flows change.
+struct ExternalFlows {
+  double valve = 0, arterial = 0, venous = 0;
+};
+
 // The model with the valves' log10 resistances computed once: what the time loop calls
 // (the free functions above recompute them at every call).
 class PreparedModel {
@@ -88,8 +97,11 @@ class PreparedModel {
   const Model& model() const { return m_; }
   Algebraic algebraic(double t, const State& y) const;
   State rhs(double t, const State& y) const;
+  // dy/dt with the pulmonary valve's flow replaced by `external`'s (see ExternalFlows).
+  State rhs(double t, const State& y, const ExternalFlows& external) const;
 
  private:
+  State rhs(double t, const State& y, const ExternalFlows* external) const;
   double flow(int valve, double p_up, double p_down) const;
   Model m_;
   std::array<double, valve_count> log_min_{}, log_span_{};

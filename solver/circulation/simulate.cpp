@@ -21,17 +21,26 @@ State axpy(const State& y, double a, const State& k) {
   return r;
 }
 
-}  // namespace
-
-State rk4_step(const PreparedModel& m, double t, const State& y, double h) {
-  const State k1 = m.rhs(t, y);
-  const State k2 = m.rhs(t + h / 2, axpy(y, h / 2, k1));
-  const State k3 = m.rhs(t + h / 2, axpy(y, h / 2, k2));
-  const State k4 = m.rhs(t + h, axpy(y, h, k3));
+template <class Rhs>
+State rk4(const Rhs& f, double t, const State& y, double h) {
+  const State k1 = f(t, y);
+  const State k2 = f(t + h / 2, axpy(y, h / 2, k1));
+  const State k3 = f(t + h / 2, axpy(y, h / 2, k2));
+  const State k4 = f(t + h, axpy(y, h, k3));
   State next;
   for (int i = 0; i < state_count; ++i)
     next[i] = y[i] + h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
   return next;
+}
+
+}  // namespace
+
+State rk4_step(const PreparedModel& m, double t, const State& y, double h) {
+  return rk4([&](double s, const State& x) { return m.rhs(s, x); }, t, y, h);
+}
+
+State rk4_step(const PreparedModel& m, double t, const State& y, double h, const ExternalFlows& external) {
+  return rk4([&](double s, const State& x) { return m.rhs(s, x, external); }, t, y, h);
 }
 
 long steps_per_beat(double period, double dt) {

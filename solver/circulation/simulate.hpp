@@ -43,6 +43,8 @@ struct RunResult {
 
 // One classical RK4 step of size h from (t, y).
 State rk4_step(const PreparedModel& m, double t, const State& y, double h);
+// The same step with the pulmonary valve's flow set by a 3D domain, held over the step.
+State rk4_step(const PreparedModel& m, double t, const State& y, double h, const ExternalFlows& external);
 
 // Steps per beat for `dt`: T / dt rounded; InputError if T is not a multiple of dt.
 long steps_per_beat(double period, double dt);

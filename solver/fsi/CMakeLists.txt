@@ -13,13 +13,13 @@ pulmo_add_library(NAME pulmo_fsi
           dofs/dof_map.cpp
           kernels/q1_hex.cpp kernels/vms_element.cpp
           assembly/fluid_system.cpp
-          bc/time_signal.cpp bc/boundary_conditions.cpp
+          bc/time_signal.cpp bc/boundary_conditions.cpp bc/circulation_link.cpp
           riis/immersed_surface.cpp riis/valve_motion.cpp riis/valve_band.cpp
           solve/linear_solver.cpp solve/low_rank_pc.cpp
           time/simulation.cpp
           io/checkpoint.cpp io/run_output.cpp
           fsi_parameters.cpp
-  LIBS pulmo_pipeline pulmo_valve_geometry PkgConfig::PETSC MPI::MPI_CXX pulmo_hdf5 pulmo_muparser Eigen3::Eigen ${VTK_LIBRARIES})
+  LIBS pulmo_pipeline pulmo_circulation pulmo_valve_geometry PkgConfig::PETSC MPI::MPI_CXX pulmo_hdf5 pulmo_muparser Eigen3::Eigen ${VTK_LIBRARIES})
 if(TARGET pulmo_fsi_valve)
   target_link_libraries(pulmo_fsi PUBLIC pulmo_fsi_valve)
   target_compile_definitions(pulmo_fsi PUBLIC PULMO_HAVE_FSI_VALVE)

@@ -1,6 +1,7 @@
 #include "solver/fsi/fsi_parameters.hpp"
 
 #include "solver/fsi/bc/boundary_conditions.hpp"
+#include "solver/fsi/bc/circulation_link.hpp"
 #include "solver/fsi/riis/valve_motion.hpp"
 #include "solver/fsi/solve/linear_solver.hpp"
 
@@ -30,6 +31,7 @@ void declare_fsi_parameters(Parameters& prm) {
             "stop (exit 3) when |u| exceeds this bound anywhere: no physiological flow comes close", 0.0)
       .boolean("output/progress", true, "print a progress line with ETA");
   bc::declare_parameters(prm);
+  bc::declare_circulation_parameters(prm);
   riis::declare_parameters(prm);
   prm.real("valve/density factor", 1.0, "", "full-fsi: s in rho_Gamma = s 2 eps rho")
       .text("valve/initial curvature term", "auto",

@@ -5,6 +5,9 @@
 //   pulmo-fsi --mesh hex.vtu --valve valve.vtp --bc bc.csv --prm fsi.prm -o RUN
 //   mpirun -np 2 pulmo-fsi --mesh hex.vtu --valve valve.vtp --bc bc.csv --prm fsi.prm -o RUN -ksp_monitor
 //   pulmo-fsi --mesh hex.vtu --valve valve.vtp --bc bc.csv --prm fsi.prm -o RUN2 --restart RUN
+//   pulmo-fsi --mesh hex.vtu --valve valve.vtp --prm fsi.prm --set circulation/coupling=two-way
+//     --set "circulation/parameter file=circ/circulation.used.prm"
+//     --set "boundary conditions/pressure=inlet: p_RV; outlet_1: p_AR_PUL; outlet_2: p_AR_PUL" -o RUN
 //
 // Description: a thin main over pulmo::fsi::time::Simulation (solver/fsi/time): parse,
 // read and check the inputs, run the time loop, write provenance. PETSc options after the
@@ -57,6 +60,11 @@ int main(int argc, char** argv) {
   stage.input("--bc", bc_file, "boundary pressures/flow rates over time (bc.csv)", false);
   stage.cli().add_option("--valve", valves, "valve surface (.vtp, pipeline/README.md); repeat for several")->type_name("FILE");
   stage.cli().add_option("--restart", restart, "continue from RUN/checkpoint of an earlier run")->type_name("RUN");
+  long cycles = 0;
+  stage.cli()
+      .add_option("--cycles", cycles,
+                   "two-way coupling: run N coupled beats (sets circulation/cycles; the window must be one period)")
+      ->type_name("N");
   stage.output("-o,--output", out, "run folder");
   stage.cli().allow_extras();
   return stage.run(argc, argv, [&] {
@@ -70,6 +78,9 @@ int main(int argc, char** argv) {
         throw pulmo::InputError("command line: unknown option '" + a + "' (see --help)");
       petsc_options += (petsc_options.empty() ? "" : " ") + a;
     }
+    if (cycles != 0) stage.parameters().set("circulation/cycles", std::to_string(cycles), "--cycles");
+    if (!stage.parameters().get_text("circulation/parameter file").empty())
+      stage.add_input_file(stage.parameters().get_text("circulation/parameter file"));
     PetscSession petsc;
     pulmo::fsi::solve::insert_petsc_options(stage.parameters(), petsc_options);
     const auto& prm = stage.parameters();

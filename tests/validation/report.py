@@ -34,6 +34,7 @@ SOURCES = [
     ("held_out", "validation.fsi-valve.held_out", "fsi-valve-validation/held-out/held-out.json"),
     ("womersley", "validation.fsi.womersley", "fsi-validation/womersley/womersley.json"),
     ("womersley_inlets", "validation.fsi.womersley_inlets", "fsi-validation/womersley/inlets.json"),
+    ("two_way", "validation.coupling.two_way", "coupling-validation/patient-a/two-way.json"),
 ]
 
 
@@ -162,6 +163,45 @@ def section_womersley(r):
     return lines
 
 
+def section_two_way(r):
+    """two_way.py's figures: the 0D model alone, the one-way run and the two-way runs."""
+    z, o = r["zero_d_alone"], r["one_way"]
+    ev = lambda e, k: "-" if k not in e else "%.4f-%.4f s" % tuple(e[k])
+    lines = ["### Two-way 3D-0D coupling, %s, %g-%g s" % (r["case"], r["window_s"][0], r["window_s"][1]), "",
+             "| run | peak flow [mL/s] | volume over the window [mL] | stroke volume [mL] | p_RV peak [mmHg] "
+             "| p_AR,PUL peak [mmHg] | opening | closing | unconverged | GMRES its/step | wall [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    inv = z["pressure_inversions"]
+    lines.append("| 0D model alone (Q_PV) | %.1f | %.2f | %.2f | %.2f | %.2f | p_RV > p_AR at %s | p_RV < p_AR at %s | | | |" % (
+        z["Q_PV_peak"], z["Q_PV_volume_window"], z["stroke_volume"], z["p_RV_peak"], z["p_AR_PUL_peak"],
+        "%.4f s" % inv["opening_s"] if "opening_s" in inv else "-", "%.4f s" % inv["closing_s"] if "closing_s" in inv else "-"))
+    lines.append("| one-way 3D (bc.csv's pressures) | %.1f | %.2f | - | %.2f (imposed) | %.2f (imposed) | %s | %s | %d | %.1f | %.0f |" % (
+        o["inflow_peak"], o["inflow_volume_window"], o["p_RV_peak_imposed"], o["p_AR_PUL_peak_imposed"],
+        ev(o["valve_events"], "opening"), ev(o["valve_events"], "closing"), o["unconverged_steps"], o["krylov_its_mean"],
+        o["wall_time_s"]))
+    for key, name in (("two_way_dt0.004", "two-way, dt 4 ms"), ("two_way_dt0.0001", "two-way, dt 0.1 ms")):
+        t = r[key]
+        lines.append("| %s | %.1f | %.2f | %.2f (ejected) | %.2f | %.2f | %s | %s | %d | %.1f | %.0f |" % (
+            name, t["inflow_peak"], t["inflow_volume_window"], t["ejected_volume"], t["p_RV_peak"], t["p_AR_PUL_peak"],
+            ev(t["valve_events"], "opening"), ev(t["valve_events"], "closing"), t["unconverged_steps"],
+            t["krylov_its_mean"], t["wall_time_s"]))
+    b, tight = r["two_way_beats_dt0.004"], r.get("two_way_beat_tight_x1_dt0.004")
+    lines += ["", "%d coupled beats (dt 4 ms, --cycles %d, from the 0D limit cycle at 0.15 s): blood volume %.2f mL, "
+              "drift after the first beat %.3g (largest over the run %.3g; check <= 1e-6); V_RV change over each beat "
+              "%s mL (relative state change %s); stroke (ejected) volume per beat %.2f mL on average; p_RV "
+              "linearisation error at most %.3g mmHg; unconverged %d." % (
+                  len(b["beats"]), len(b["beats"]), b["blood_volume_start"], b["volume_drift_after_beat_1"],
+                  b["volume_drift_max"], ", ".join("%+.3f" % v for v in b["V_RV_change_per_beat"]),
+                  ", ".join("%.3g" % x["state_change"] for x in b["beats"]), b["ejected_volume"] / len(b["beats"]),
+                  b["p_RV_linearisation_error_max"], b["unconverged_steps"])]
+    if tight:
+        lines += ["", "One beat with 'valve/velocity solve tolerance' = 1e-5 (default 1e-2): drift after the beat %.3g, "
+                  "GMRES %.1f its/step, wall %.0f s." % (tight["volume_drift_after_beat_1"], tight["krylov_its_mean"],
+                                                         tight["wall_time_s"])]
+    lines += ["", "Checks: %s." % ("passed" if r["checks"]["passed"] else "; ".join(r["checks"]["failures"]))]
+    return lines
+
+
 def relative(value, prefixes):
     """The results with the checkout's and the build tree's absolute paths made relative, so
     that the committed report names no machine's folders."""
@@ -208,6 +248,8 @@ def main():
     if results["womersley_inlets"]:
         lines += ["#### The inlet treatments on the Womersley pipe (alpha 4, T/40)", ""]
         lines += section_womersley(results["womersley_inlets"])[2:] + [""]
+    if results["two_way"]:
+        lines += section_two_way(results["two_way"]) + [""]
     if results["tree_split"]:
         lines += section_tree(results["tree_split"], results["tree_iterations"]) + [""]
     if results["many_outlets"]:

@@ -7,8 +7,13 @@
 namespace pulmo::fsi::assembly {
 
 FluidSystem::FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs,
-                         bool direct_insertion)
-    : mesh_(mesh), dofs_(dofs), bcs_(bcs), direct_insertion_(direct_insertion) {
+                         bool direct_insertion, std::vector<std::vector<int>> coupled_columns)
+    : mesh_(mesh),
+      dofs_(dofs),
+      bcs_(bcs),
+      coupled_columns_(std::move(coupled_columns)),
+      column_resistances_(coupled_columns_.size(), 0.0),
+      direct_insertion_(direct_insertion) {
   const PetscInt n_local = to_petsc<PetscInt>(dofs_per_node * static_cast<GlobalIndex>(mesh.n_owned));
   PULMO_PETSC(MatCreate(dofs.comm(), &matrix_));
   PULMO_PETSC(MatSetSizes(matrix_, n_local, n_local, PETSC_DETERMINE, PETSC_DETERMINE));
@@ -21,7 +26,7 @@ FluidSystem::FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, 
   PULMO_PETSC(MatSetOption(matrix_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
   PULMO_PETSC(MatSetOption(matrix_, MAT_KEEP_NONZERO_PATTERN, PETSC_TRUE));
   rhs_ = dofs.create_ghosted_vector();
-  has_outlet_models_ = !bcs.modelled_outlets().empty();
+  has_outlet_models_ = !bcs.modelled_outlets().empty() || !coupled_columns_.empty();
   const auto& dn = bcs.dirichlet_nodes();
   for (LocalIndex l = 0; l < mesh.n_owned; ++l)
     if (dn.count(mesh.input_id[l])) {
@@ -100,12 +105,26 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
   PULMO_PETSC(VecSetValues(guess, nd, dirichlet_rows_.data(), values.data(), INSERT_VALUES));
   PULMO_PETSC(VecAssemblyBegin(guess));
   PULMO_PETSC(VecAssemblyEnd(guess));
-  if (has_outlet_models_ && coupled_dt_ != k.dt) build_outlet_coupling(k.dt);
+  if (has_outlet_models_ && (coupled_dt_ != k.dt || columns_changed_)) build_outlet_coupling(k.dt);
+}
+
+void FluidSystem::set_column_resistances(const std::vector<double>& c) {
+  require_internal(c.size() == coupled_columns_.size(), "FluidSystem: one resistance per coupled column");
+  columns_changed_ = columns_changed_ || c != column_resistances_;
+  column_resistances_ = c;
+}
+
+std::vector<std::vector<int>> FluidSystem::low_rank_columns() const {
+  std::vector<std::vector<int>> columns;
+  for (int tag : bcs_.modelled_outlets()) columns.push_back({tag});
+  columns.insert(columns.end(), coupled_columns_.begin(), coupled_columns_.end());
+  return columns;
 }
 
 void FluidSystem::build_outlet_coupling(double dt) {
-  const auto tags = bcs_.modelled_outlets();
-  const PetscInt m = static_cast<PetscInt>(tags.size());
+  const auto columns = low_rank_columns();
+  const auto modelled = bcs_.modelled_outlets();
+  const PetscInt m = static_cast<PetscInt>(columns.size());
   if (!outlet_fluxes_) {
     PetscInt n_local = 0;
     PULMO_PETSC(MatGetLocalSize(matrix_, &n_local, nullptr));
@@ -114,8 +133,9 @@ void FluidSystem::build_outlet_coupling(double dt) {
     for (PetscInt j = 0; j < m; ++j) {
       add_into_ghosted(b, [&](PetscScalar* v) {
         std::array<Vec3, 4> fx;
+        const auto& tags = columns[static_cast<size_t>(j)];
         for (const auto& f : mesh_.faces) {
-          if (f.tag != tags[static_cast<size_t>(j)]) continue;
+          if (std::find(tags.begin(), tags.end(), f.tag) == tags.end()) continue;
           for (int a = 0; a < 4; ++a) fx[a] = mesh_.points[f.nodes[a]];
           for (const auto& qp : kernels::quad_gauss_2x2()) {
             const auto g = kernels::quad_geometry(fx, qp.xi[0], qp.xi[1]);
@@ -137,14 +157,18 @@ void FluidSystem::build_outlet_coupling(double dt) {
     // Sequential and the same on every rank (MatCreateLRC's convention for a parallel A).
     PULMO_PETSC(VecCreateSeq(PETSC_COMM_SELF, m, &outlet_resistances_));
   }
-  for (PetscInt j = 0; j < m; ++j)
-    PULMO_PETSC(VecSetValue(outlet_resistances_, j, bcs_.boundary(tags[static_cast<size_t>(j)]).outlet.implicit_resistance(dt),
-                            INSERT_VALUES));
+  for (PetscInt j = 0; j < m; ++j) {
+    const size_t k = static_cast<size_t>(j);
+    const double c = k < modelled.size() ? bcs_.boundary(modelled[k]).outlet.implicit_resistance(dt)
+                                         : column_resistances_[k - modelled.size()];
+    PULMO_PETSC(VecSetValue(outlet_resistances_, j, c, INSERT_VALUES));
+  }
   PULMO_PETSC(VecAssemblyBegin(outlet_resistances_));
   PULMO_PETSC(VecAssemblyEnd(outlet_resistances_));
   MatDestroy(&coupled_);
   PULMO_PETSC(MatCreateLRC(matrix_, outlet_fluxes_, outlet_resistances_, nullptr, &coupled_));
   coupled_dt_ = dt;
+  columns_changed_ = false;
 }
 
 void FluidSystem::assemble_valve_velocity_rhs(Vec previous, const kernels::FluidCoefficients& k,

@@ -28,8 +28,11 @@ namespace pulmo::fsi::assembly {
 
 class FluidSystem {
  public:
+  // `coupled_columns`: more columns of the low-rank term, each the summed flux vector of
+  // its boundaries, with resistances set per step (set_column_resistances; the two-way
+  // circulation coupling's inlet and pressure outlets).
   FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs,
-              bool direct_insertion = true);
+              bool direct_insertion = true, std::vector<std::vector<int>> coupled_columns = {});
   ~FluidSystem();
   FluidSystem(const FluidSystem&) = delete;
   FluidSystem& operator=(const FluidSystem&) = delete;
@@ -52,6 +55,8 @@ class FluidSystem {
   // The pressures added to the modelled outlets' sources in the traction of the next
   // assemble() (the RCR capacitors' explicit part), by tag.
   void set_outlet_pressures(const std::map<int, double>& extra) { outlet_pressure_ = extra; }
+  // The coupled columns' resistances [Pa s/m^3] for the next assemble(), in their order.
+  void set_column_resistances(const std::vector<double>& c);
   Vec rhs() const { return rhs_; }
 
   // Per boundary tag: flow rate int u.n [m^3/s] (positive out of the domain), mean
@@ -69,13 +74,18 @@ class FluidSystem {
   void add_cells(const dofs::GhostedArray& prev, const kernels::FluidCoefficients& k, const riis::ValveBand* band,
                  PetscScalar* b);
   void build_insertion_map();
-  // U (the modelled outlets' b vectors, Dirichlet rows zero) and the MATLRC operator for
-  // the time step dt; rebuilt only when dt changes.
+  // U (the modelled outlets' b vectors, then the coupled columns' summed ones, Dirichlet
+  // rows zero) and the MATLRC operator for the time step dt; rebuilt only when dt or a
+  // coupled column's resistance changes.
   void build_outlet_coupling(double dt);
+  std::vector<std::vector<int>> low_rank_columns() const;
   Mat outlet_fluxes_ = nullptr, coupled_ = nullptr;
   Vec outlet_resistances_ = nullptr;
   double coupled_dt_ = 0;
   bool has_outlet_models_ = false;  // found once: assemble() runs every step
+  std::vector<std::vector<int>> coupled_columns_;
+  std::vector<double> column_resistances_;
+  bool columns_changed_ = false;
   std::map<int, double> outlet_pressure_;
   bool direct_insertion_ = true;
   // Per cell and node pair (a, b), row-major: the offset of the block's first column in

@@ -176,9 +176,14 @@ BoundaryConditions::BoundaryConditions(const Parameters& prm, const mesh::HexMes
   const std::string w_where = "parameter 'boundary conditions/wall'";
   for (const auto& name : split(prm.get_text("boundary conditions/wall"), ',')) add(name, Kind::wall, w_where);
   const std::string p_where = "parameter 'boundary conditions/pressure'";
+  const bool two_way = prm.has("circulation/coupling") && prm.get_text("circulation/coupling") == "two-way";
   for (const auto& e : split(prm.get_text("boundary conditions/pressure"), ';')) {
     const auto [name, source] = split_entry(e, p_where);
-    add(name, Kind::pressure, p_where).signal.emplace(source, bc_table, p_where + " of " + name);
+    auto& b = add(name, Kind::pressure, p_where);
+    // Two-way: a 0D pressure name is the coupling's (CirculationLink), not a bc.csv column.
+    const bool coupled = two_way && (source == "p_RV" || source == "p_AR_PUL" || source == "p_VEN_PUL");
+    if (coupled) b.circulation_source = source;
+    b.signal.emplace(coupled ? std::string("0") : source, bc_table, p_where + " of " + name);
   }
   const std::string f_where = "parameter 'boundary conditions/flow'";
   const bool developed = prm.get_text("boundary conditions/flow profile") == "developed";

@@ -57,6 +57,9 @@ struct Boundary {
   double area = 0;                               // [m^2]
   Vec3 centroid{0, 0, 0};                        // [m]
   OutletModel outlet;                            // Kind::pressure only
+  // Two-way coupling: the 0D pressure the boundary takes (p_RV, p_AR_PUL or p_VEN_PUL;
+  // circulation_link.hpp), its signal then 0; "" otherwise.
+  std::string circulation_source;
 };
 
 class BoundaryConditions {

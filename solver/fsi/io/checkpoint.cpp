@@ -1,5 +1,7 @@
 #include "solver/fsi/io/checkpoint.hpp"
 
+#include <algorithm>
+
 #include <hdf5.h>
 
 #include <cstdio>
@@ -83,6 +85,7 @@ void write_checkpoint(MPI_Comm comm, const std::string& folder, const mesh::Loca
                                          static_cast<double>(s.n_cells)};
     scalars.insert(scalars.end(), s.outlet_capacitors.begin(), s.outlet_capacitors.end());
     write_dataset(file, "/state", scalars, scalars.size(), 1);
+    if (!s.circulation.empty()) write_dataset(file, "/circulation", s.circulation, s.circulation.size(), 1);
     H5Fclose(file);
     out.commit();
   }
@@ -109,6 +112,9 @@ CheckpointState read_checkpoint(const std::string& folder, const mesh::LocalMesh
   s.n_nodes = static_cast<long>(st[8]);
   s.n_cells = static_cast<long>(st[9]);
   s.outlet_capacitors.assign(st.begin() + 10, st.end());
+  const auto datasets = h5_dataset_names(path);
+  if (std::find(datasets.begin(), datasets.end(), "/circulation") != datasets.end())
+    s.circulation = h5_read_doubles(path, "/circulation");
   require_input(s.n_nodes == mesh.n_global_nodes,
                 fmt::format("'{}': the checkpoint has {} nodes but the mesh has {}; restart with the same mesh",
                             path, s.n_nodes, mesh.n_global_nodes));

@@ -21,6 +21,9 @@ struct CheckpointState {
   // The RCR outlets' capacitor pressures P_C [Pa], in tag order (after the ten scalars of
   // /state, so that a checkpoint without RCR outlets reads as before).
   std::vector<double> outlet_capacitors;
+  // Two-way coupling: the 0D state and its running figures (CirculationLink::checkpoint),
+  // the dataset /circulation; empty (no dataset) in one-way runs.
+  std::vector<double> circulation;
 };
 
 // Collective. Writes `folder`/state.h5 (folder created).

@@ -120,7 +120,9 @@ void insert_petsc_options(const Parameters& prm, const std::string& command_line
 }
 
 LinearSolver::LinearSolver(const dofs::DofMap& dofs, const Parameters& prm)
-    : outlet_correction_(prm.get_bool("linear solver/outlet correction")) {
+    : outlet_correction_(prm.get_bool("linear solver/outlet correction")),
+      outlet_models_(!prm.get_text("boundary conditions/resistance").empty() ||
+                     !prm.get_text("boundary conditions/rcr").empty()) {
   PULMO_PETSC(KSPCreate(dofs.comm(), &ksp_));
   dofs.field_index_sets(velocity_, pressure_);
 }
@@ -163,8 +165,11 @@ LinearSolver::Result LinearSolver::solve(Mat op, Mat pmat, Vec b, Vec x, bool re
     // With that term, GMRES preconditions from the right and stops on the true residual:
     // left-preconditioned, the outlets' large R_k weigh the preconditioned residual so that
     // steps whose true residual already met the tolerance kept iterating (the tree at steady
-    // state: 12 iterations a step where pressure outlets took none). The options win.
-    if (low_rank && !option_set("-ksp_pc_side") && !option_set("-ksp_norm_type")) {
+    // state: 12 iterations a step where pressure outlets took none). The options win. The
+    // two-way coupling's own columns are small (E_RV dt, dt / C_AR): alone they keep the
+    // left preconditioning, which took 42 iterations a step where the right one took 97
+    // (patient-a, demo, 0.15-0.25 s).
+    if (low_rank && outlet_models_ && !option_set("-ksp_pc_side") && !option_set("-ksp_norm_type")) {
       PULMO_PETSC(KSPSetPCSide(ksp_, PC_RIGHT));
       PULMO_PETSC(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED));
     }

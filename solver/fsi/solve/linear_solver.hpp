@@ -47,6 +47,7 @@ class LinearSolver {
   IS velocity_ = nullptr, pressure_ = nullptr;
   bool configured_ = false;
   bool outlet_correction_ = true;  // Woodbury's correction for a MATLRC operator
+  bool outlet_models_ = false;     // resistance or RCR outlets (right preconditioning)
 };
 
 }  // namespace pulmo::fsi::solve

@@ -16,9 +16,34 @@ struct Woodbury {
   PC inner = nullptr;
   std::vector<Vec> u, w;          // the columns of U and W = P^-1 U
   std::vector<double> c;          // diag(c) [Pa s/m^3]
-  Eigen::PartialPivLU<Eigen::MatrixXd> s;  // diag(1/c) + U^T W, the same on every rank
+  Eigen::MatrixXd utw;            // U^T W, the same on every rank
+  Eigen::PartialPivLU<Eigen::MatrixXd> s;  // diag(1/c) + U^T W
   std::vector<PetscScalar> t;
 };
+
+// The current operator's diagonal c (a two-way coupling changes it every step while P is
+// reused); refactors the small matrix when it changed.
+PetscErrorCode update_diagonal(PC pc, Woodbury* wb, bool force) {
+  PetscFunctionBeginUser;
+  Mat amat = nullptr, pmat = nullptr, a = nullptr, u = nullptr, v = nullptr;
+  Vec c = nullptr;
+  PetscCall(PCGetOperators(pc, &amat, &pmat));
+  PetscCall(MatLRCGetMats(amat, &a, &u, &c, &v));
+  const PetscScalar* cv = nullptr;
+  PetscCall(VecGetArrayRead(c, &cv));
+  bool changed = force;
+  for (size_t j = 0; j < wb->c.size(); ++j) {
+    changed = changed || wb->c[j] != PetscRealPart(cv[j]);
+    wb->c[j] = PetscRealPart(cv[j]);
+  }
+  PetscCall(VecRestoreArrayRead(c, &cv));
+  if (changed) {
+    Eigen::MatrixXd s = wb->utw;
+    for (size_t j = 0; j < wb->c.size(); ++j) s(j, j) += 1.0 / std::max(wb->c[j], 1e-300);  // c = 0: no correction
+    wb->s.compute(s);
+  }
+  PetscFunctionReturn(0);
+}
 
 PetscErrorCode destroy(PC pc) {
   PetscFunctionBeginUser;
@@ -37,15 +62,6 @@ PetscErrorCode set_up(PC pc) {
   PetscCall(PCShellGetContext(pc, &wb));
   Mat amat = nullptr, pmat = nullptr;
   PetscCall(PCGetOperators(pc, &amat, &pmat));
-  // The outlets' diagonal from the current operator (R_k, or an RCR outlet's dt-dependent
-  // implicit resistance).
-  Mat a = nullptr, u = nullptr, v = nullptr;
-  Vec c = nullptr;
-  PetscCall(MatLRCGetMats(amat, &a, &u, &c, &v));
-  const PetscScalar* cv = nullptr;
-  PetscCall(VecGetArrayRead(c, &cv));
-  for (size_t j = 0; j < wb->c.size(); ++j) wb->c[j] = PetscRealPart(cv[j]);
-  PetscCall(VecRestoreArrayRead(c, &cv));
   // The inner PC is rebuilt here and only here: it must stay the P of W = P^-1 U. Left to
   // itself, its first PCApply after the matrix's values change rebuilds it (a new matrix
   // state, and it does not see the KSP's reuse flag): every step paid a full fieldsplit and
@@ -55,14 +71,15 @@ PetscErrorCode set_up(PC pc) {
   PetscCall(PCSetUp(wb->inner));
   PetscCall(PCSetReusePreconditioner(wb->inner, PETSC_TRUE));
   const int m = static_cast<int>(wb->u.size());
-  Eigen::MatrixXd s(m, m);
+  wb->utw.resize(m, m);
   for (int j = 0; j < m; ++j) {
     PetscCall(PCApply(wb->inner, wb->u[j], wb->w[j]));
     PetscCall(VecMDot(wb->w[j], m, wb->u.data(), wb->t.data()));
-    for (int i = 0; i < m; ++i) s(i, j) = PetscRealPart(wb->t[i]);
-    s(j, j) += 1.0 / std::max(wb->c[j], 1e-300);  // R = 0: no correction for that outlet
+    for (int i = 0; i < m; ++i) wb->utw(i, j) = PetscRealPart(wb->t[i]);
   }
-  wb->s.compute(s);
+  // The outlets' diagonal from the current operator (R_k, an RCR outlet's dt-dependent
+  // implicit resistance, or a coupled column's).
+  PetscCall(update_diagonal(pc, wb, true));
   PetscFunctionReturn(0);
 }
 
@@ -70,6 +87,7 @@ PetscErrorCode apply(PC pc, Vec x, Vec y) {
   PetscFunctionBeginUser;
   Woodbury* wb = nullptr;
   PetscCall(PCShellGetContext(pc, &wb));
+  PetscCall(update_diagonal(pc, wb, false));
   PetscCall(PCApply(wb->inner, x, y));
   const int m = static_cast<int>(wb->u.size());
   PetscCall(VecMDot(y, m, wb->u.data(), wb->t.data()));

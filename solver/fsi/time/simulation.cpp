@@ -47,12 +47,14 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   require_input(n_steps_ >= 1, fmt::format("parameters 'time/start time' ({} s), 'time/end time' ({} s) and "
                                            "'time/time step' ({} s) give no time step",
                                            t0_, t_end, dt_));
+  start_circulation(t_end);
   const double t_last = t0_ + n_steps_ * dt_;
   log::info("pulmo-fsi: mesh '{}': {} hexahedra, {} nodes, {} unknowns, length unit m", mesh_.source,
             mesh_.n_cells(), mesh_.n_nodes(), 4 * mesh_.n_nodes());
   // 1. Boundary conditions first: a bad parameter file should fail before partitioning.
   bcs_ = std::make_unique<bc::BoundaryConditions>(prm, mesh_, in.bc_table, t0_, t_last);
   upstream_tag_ = upstream_boundary(mesh_, *bcs_);
+  if (circulation_) circulation_->attach(*bcs_, upstream_tag_);
   for (int tag : bcs_->modelled_outlets())
     if (bcs_->boundary(tag).outlet.kind == bc::OutletModel::Kind::rcr) capacitor_[tag] = 0.0;  // starts at p_d
   // 2. Partition and local view, dofs.
@@ -102,6 +104,12 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
                               in.restart_folder, s.outlet_capacitors.size(), capacitor_.size()));
     size_t k = 0;
     for (auto& [tag, pc] : capacitor_) pc = s.outlet_capacitors[k++];
+    require_input(s.circulation.empty() == !circulation_,
+                  fmt::format("--restart {}: the checkpoint {} a two-way coupling's 0D state but the parameters say "
+                              "'circulation/coupling' = {}",
+                              in.restart_folder, s.circulation.empty() ? "holds no" : "holds",
+                              prm.get_text("circulation/coupling")));
+    if (circulation_) circulation_->restore(s.circulation, "--restart " + in.restart_folder);
     step_ = s.step;
     t_ = s.t;
     valve_.c = s.c;
@@ -112,11 +120,57 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
     log::info("pulmo-fsi: restarting from '{}' at step {} (t = {} s)", in.restart_folder, step_, t_);
   }
   check_valves();
-  system_ = std::make_unique<assembly::FluidSystem>(local_, *dofs_, *bcs_,
-                                                    prm.get_bool("linear solver/direct matrix insertion"));
+  system_ = std::make_unique<assembly::FluidSystem>(
+      local_, *dofs_, *bcs_, prm.get_bool("linear solver/direct matrix insertion"),
+      circulation_ ? circulation_->columns() : std::vector<std::vector<int>>{});
   solver_ = std::make_unique<solve::LinearSolver>(*dofs_, prm);
   output_ = std::make_unique<io::RunOutput>(comm, in.output_folder, local_);
   start_valve_series(in.restart_folder);
+}
+
+void Simulation::start_circulation(double t_end) {
+  const long cycles = prm_.get_int("circulation/cycles");
+  if (!bc::two_way_coupling(prm_)) {
+    require_input(cycles == 1, fmt::format("parameter 'circulation/cycles' = {} (--cycles) needs 'circulation/coupling' "
+                                           "= two-way: a one-way run repeats bc.csv's beat",
+                                           cycles));
+    return;
+  }
+  circulation_ = std::make_unique<bc::CirculationLink>(prm_, t0_, dt_);
+  const double period = circulation_->period();
+  const bool one_period = std::abs(t_end - t0_ - period) <= 1e-9 * period;
+  if (one_period) steps_per_cycle_ = n_steps_;  // a beat's end is recorded, also for a restart's sake
+  if (cycles == 1) return;
+  require_input(one_period,
+                fmt::format("--cycles {}: the window 'time/start time' = {} s to 'time/end time' = {} s must be one "
+                            "period of the 0D model ({} s)",
+                            cycles, t0_, t_end, period));
+  const auto motion = prm_.get_text("valve/motion");
+  require_input(motion == "full-fsi" || motion == "none",
+                fmt::format("--cycles {}: 'valve/motion' = {} prescribes c(t) over one window only; use full-fsi or none",
+                            cycles, motion));
+  n_steps_ *= cycles;
+}
+
+void Simulation::advance_circulation(double t_prev,
+                                     const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures) {
+  bc::CirculationLink::Flows q;
+  double capacitor_volume = 0;
+  for (const auto& b : bcs_->boundaries()) {
+    const double flow = measures.at(b.tag).flow_rate;
+    if (b.circulation_source == "p_RV") q.valve -= flow;
+    if (b.circulation_source == "p_AR_PUL") q.arterial += flow;
+    if (b.circulation_source != "p_VEN_PUL") continue;
+    if (b.outlet.kind == bc::OutletModel::Kind::rcr) {
+      // The capacitor's outflow over the step, P_C^n / Rd (BDF1, advance_outlets).
+      q.venous += capacitor_.at(b.tag) / b.outlet.r_d;
+      capacitor_volume += b.outlet.c * capacitor_.at(b.tag);
+    } else {
+      q.venous += flow;
+    }
+  }
+  circulation_->advance(t_prev, q, capacitor_volume);
+  if (steps_per_cycle_ > 0 && step_ % steps_per_cycle_ == 0) circulation_->end_beat(t_);
 }
 
 void Simulation::start_valve_series(const std::string& restart_folder) {
@@ -404,6 +458,7 @@ io::CheckpointState Simulation::checkpoint_state() const {
   s.n_nodes = mesh_.n_nodes();
   s.n_cells = mesh_.n_cells();
   for (const auto& [tag, pc] : capacitor_) s.outlet_capacitors.push_back(pc);
+  if (circulation_) s.circulation = circulation_->checkpoint();
   return s;
 }
 
@@ -460,6 +515,8 @@ std::vector<std::string> Simulation::monitor_columns(const RunSettings& run) con
   for (const char* c : {"krylov_its", "converged", "step_s", "assembly_s", "level_set_s", "pc_setup_s", "solve_s",
                         "output_s"})
     columns.push_back(c);
+  if (circulation_)
+    for (const auto& c : circulation_->monitor_columns()) columns.push_back(c);
   if (run.full_fsi)
     for (const char* c : {"ode_fluid", "ode_elastic", "ode_mass", "ode_rhs", "ode_dF_dv", "x1_its"}) columns.push_back(c);
   return columns;
@@ -489,7 +546,13 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
   PULMO_PETSC(VecCopy(x_, x_prev_));
   if (run.extrapolate && have_older_) PULMO_PETSC(VecAXPBY(x_, -1.0, 2.0, x_older_));  // 2 x^n - x^(n-1)
   const double t1 = MPI_Wtime();
-  system_->set_outlet_pressures(outlet_explicit_pressures());
+  auto sources = outlet_explicit_pressures();
+  if (circulation_) {
+    const auto terms = circulation_->prepare(t - dt_);
+    for (const auto& [tag, p] : terms.pressure) sources[tag] += p;
+    system_->set_column_resistances(terms.resistance);
+  }
+  system_->set_outlet_pressures(sources);
   system_->assemble(t, x_prev_, coefficients_, band_->empty() ? nullptr : band_.get(), x_);
   st.assembly = MPI_Wtime() - t1;
   auto r = solver_->solve(system_->op(), system_->matrix(), system_->rhs(), x_, preconditioner_due(n, totals.last_its));
@@ -648,6 +711,10 @@ void Simulation::write_monitor_row(const RunSettings& run, const std::vector<std
   row.push_back(series_.jump.back());
   row.insert(row.end(), {static_cast<double>(r.iterations), r.converged ? 1.0 : 0.0, st.total, st.assembly,
                          st.level_set, st.setup, st.solve, st.output});
+  if (circulation_) {
+    const auto zero_d = circulation_->monitor_values(t);
+    row.insert(row.end(), zero_d.begin(), zero_d.end());
+  }
   if (run.full_fsi)
     row.insert(row.end(), {integrals.fluid, prm_.get_real("valve/elasticity") * integrals.elastic, integrals.mass,
                            last_forcing_, last_fluid_per_velocity_, static_cast<double>(last_x1_iterations_)});  // ode_elastic = gamma E [N] (pipeline/README.md)
@@ -691,6 +758,7 @@ void Simulation::run_step(const RunSettings& run, const std::vector<std::string>
   t1 = MPI_Wtime();
   const auto measures = measure_boundaries(totals);
   advance_outlets(measures);
+  if (circulation_) advance_circulation(t_prev, measures);
   series_.t.push_back(t);
   series_.c.push_back(valve_.c);
   series_.jump.push_back(totals.last_jump);
@@ -737,6 +805,7 @@ nlohmann::json Simulation::summary_json(const RunSettings& run, const RunTotals&
                               {"output", total.output * per}}}};
   if (run.full_fsi) summary["mean_step_s"]["valve_ode"] = totals.valve_ode_s * per;
   if (run.full_fsi) summary["initial_curvature_term"] = initial_curvature_;
+  summary["circulation"] = circulation_ ? circulation_->summary() : nlohmann::json{{"coupling", "one-way"}};
   return summary;
 }
 

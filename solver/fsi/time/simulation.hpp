@@ -21,6 +21,7 @@
 #include "pipeline/params.hpp"
 #include "pipeline/table.hpp"
 #include "solver/fsi/assembly/fluid_system.hpp"
+#include "solver/fsi/bc/circulation_link.hpp"
 #include "solver/fsi/io/checkpoint.hpp"
 #include "solver/fsi/io/run_output.hpp"
 #include "solver/fsi/riis/valve_motion.hpp"
@@ -156,6 +157,11 @@ class Simulation {
   std::map<int, double> capacitor_;
   std::map<int, double> outlet_explicit_pressures() const;
   void advance_outlets(const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures);
+  // Two-way coupling: the 0D model in lock-step (null in one-way mode), its beats (--cycles).
+  std::unique_ptr<bc::CirculationLink> circulation_;
+  long steps_per_cycle_ = 0;
+  void start_circulation(double t_end);
+  void advance_circulation(double t_prev, const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures);
   // The share of the inflow (the upstream boundary's) leaving through `tag`.
   double inflow_share(const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures, int tag) const;
   // c(t) and the inlet-outlet pressure difference of every step (and the start), for the events.

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "solver/circulation/model.hpp"
+#include "solver/circulation/coupling.hpp"
 #include "solver/circulation/parameters.hpp"
 
 using namespace pulmo::circulation;
@@ -80,4 +81,49 @@ TEST(CirculationModel, RightHandSideConservesVolume) {
                         s.model.pulmonary.C_AR * d[p_AR_PUL] + s.model.pulmonary.C_VEN * d[p_VEN_PUL];
     EXPECT_NEAR(dvdt, 0.0, 1e-9);
   }
+}
+
+TEST(CirculationModel, ExternalFlowsReplaceOnlyThePulmonaryValve) {
+  // The two-way coupling's right-hand side: with the 3D flows equal to the model's own Q_PV
+  // it is the model's; otherwise the volume changes by exactly what the 3D domain took in
+  // and gave back, d/dt (sum V + sum C p) = arterial + venous - valve.
+  const pc::Setup s = preset("regazzoni2020");
+  const PreparedModel pm(s.model);
+  State y = s.initial;
+  y[Q_AR_PUL] = 70, y[Q_VEN_PUL] = 90;
+  const double t = 0.3;
+  const double q_pv = pm.algebraic(t, y).Q_PV;
+  const State own = pm.rhs(t, y), same = pm.rhs(t, y, ExternalFlows{q_pv, q_pv, 0.0});
+  for (int i = 0; i < state_count; ++i) EXPECT_DOUBLE_EQ(own[i], same[i]) << state_names()[i];
+  const auto volume_rate = [&](const State& d) {
+    return d[V_LA] + d[V_LV] + d[V_RA] + d[V_RV] + s.model.systemic.C_AR * d[p_AR_SYS] +
+           s.model.systemic.C_VEN * d[p_VEN_SYS] + s.model.pulmonary.C_AR * d[p_AR_PUL] +
+           s.model.pulmonary.C_VEN * d[p_VEN_PUL];
+  };
+  EXPECT_NEAR(volume_rate(pm.rhs(t, y, ExternalFlows{250, 240, 0})), -10.0, 1e-9);
+  EXPECT_NEAR(volume_rate(pm.rhs(t, y, ExternalFlows{250, 0, 250})), 0.0, 1e-9);
+  // Only V_RV, p_AR_PUL and p_VEN_PUL see the external flows.
+  const State other = pm.rhs(t, y, ExternalFlows{123, 45, 6});
+  for (int i : {V_LA, V_LV, V_RA, p_AR_SYS, p_VEN_SYS, Q_AR_SYS, Q_VEN_SYS, Q_AR_PUL, Q_VEN_PUL})
+    EXPECT_DOUBLE_EQ(own[i], other[i]) << state_names()[i];
+  EXPECT_NEAR(other[V_RV], own[V_RV] + q_pv - 123, 1e-12 * 123);
+}
+
+TEST(CirculationCoupling, LinearisationIsTheVentricleAndArteryCompliance) {
+  // While the tricuspid is shut, p_RV^n = E_RV(t^n) (V_RV^{n-1} - dt Q_valve - V0): the
+  // slope is -E_RV(t^n) dt; C_AR,PUL's is dt / C_AR to O(dt^2) (the inductor's Q_AR,PUL
+  // moves within the step). And a step with constant flows conserves the volume exactly.
+  const pc::Setup s = preset("regazzoni2020");
+  const double dt = 4e-3, t = 0.3;
+  const CoupledCirculation cc(s, dt);
+  const State& y = s.initial;
+  ASSERT_GT(cc.algebraic(t, y).p_RV, cc.algebraic(t, y).p_RA);
+  const ExternalFlows guess{200, 180, 0};
+  const StepLinearisation l = cc.linearise(t, y, guess);
+  const double e = elastance(s.model.chambers[RV], s.model.period, t + dt);
+  EXPECT_NEAR(l.dp_RV_dvalve, -e * dt, 1e-6 * e * dt);
+  EXPECT_NEAR(l.dp_AR_PUL_darterial, dt / s.model.pulmonary.C_AR, 1e-3 * dt / s.model.pulmonary.C_AR);
+  const State next = cc.step(t, y, guess);
+  EXPECT_NEAR(total_volume(s.model, next) - total_volume(s.model, y), (guess.arterial - guess.valve) * dt, 1e-10);
+  EXPECT_NEAR(cc.algebraic(t + dt, next).p_RV, l.p_RV, 1e-12);
 }

@@ -51,3 +51,5 @@ if(PULMO_FSI_WITH_VALVE AND EXISTS ${PROJECT_SOURCE_DIR}/solver/fsi/valve/CMakeL
 endif()
 # Resistance and RCR outlets on a pipe against their analytic flow and time constant.
 pulmo_add_test(NAME unit.fsi.outlets SOURCES outlets_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 300)
+# Two-way 3D-0D coupling on that pipe: RC discharge, closed-loop conservation, restart.
+pulmo_add_test(NAME unit.fsi.circulation_coupling SOURCES circulation_coupling_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 600)

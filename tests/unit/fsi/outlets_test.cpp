@@ -9,8 +9,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include <fmt/format.h>
 
@@ -25,15 +23,7 @@ namespace {
 constexpr double radius = 0.01, length = 0.04, mu = 1.0, dp = 10.0;
 const double r_pipe = 8 * mu * length / (M_PI * std::pow(radius, 4));
 
-mesh::HexMesh pipe_mesh() {
-  PipeSpec s;
-  s.radius = radius;
-  s.length = length;
-  s.core = 8;
-  s.ring = 3;
-  s.layers = 12;
-  return make_pipe(s);
-}
+mesh::HexMesh pipe_mesh() { return outlet_test_pipe(); }
 
 std::vector<std::string> common(double dt, double end) {
   return {"physics/density=1000", "physics/viscosity=" + std::to_string(mu), "physics/viscous term=laplacian",
@@ -43,23 +33,6 @@ std::vector<std::string> common(double dt, double end) {
           fmt::format("boundary conditions/pressure=inlet: {}; outlet: 0", dp)};
 }
 
-// Column `name` of FOLDER/monitor.csv.
-std::vector<double> monitor_column(const std::string& folder, const std::string& name) {
-  std::ifstream in(folder + "/monitor.csv");
-  std::string line, cell;
-  std::getline(in, line);
-  int index = -1, i = 0;
-  for (std::stringstream ss(line); std::getline(ss, cell, ','); ++i)
-    if (cell == name) index = i;
-  if (index < 0) throw std::runtime_error(folder + "/monitor.csv has no column " + name);
-  std::vector<double> v;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    for (int k = 0; std::getline(ss, cell, ','); ++k)
-      if (k == index) v.push_back(std::stod(cell));
-  }
-  return v;
-}
 
 }  // namespace
 

@@ -24,6 +24,9 @@ check interval-outside "outside the run" "$bin/pulmo-post" --run "$tmp/run" -o "
 check image-time-outside "outside the run" "$bin/pulmo-post" --run "$tmp/run" -o "$tmp/post" --set images/times=-1
 check no-run-folder "does not exist" "$bin/pulmo-post" --run "$tmp/nothing" -o "$tmp/post" "${quick[@]}"
 check bad-parameter "q_criterion/level" "$bin/pulmo-post" --run "$tmp/run" -o "$tmp/post" --set q_criterion/levl=3
+printf 't,V_RV\n0,100\n0.8,100\n' > "$tmp/not-circulation.csv"
+check not-circulation "not a pulmo-circulation circulation.csv" "$bin/pulmo-post" --run "$tmp/run" -o "$tmp/post" \
+  "${quick[@]}" --circulation "$tmp/not-circulation.csv"
 rm "$tmp/run/fields-000001.h5"
 check missing-step "fields-000001.h5" "$bin/pulmo-post" --run "$tmp/run" -o "$tmp/post" "${quick[@]}"
 exit $fail

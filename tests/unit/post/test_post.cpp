@@ -85,7 +85,7 @@ struct PoiseuilleCase {
     params.set("bifurcation/centre", "0, 0, 0.045", "test");
     params.set("bifurcation/radius", "0.004", "test");
   }
-  PostPaths paths(const std::string& out = "post") const { return {dir + "/run", "", dir + "/" + out}; }
+  PostPaths paths(const std::string& out = "post") const { return {dir + "/run", "", dir + "/" + out, ""}; }
 };
 
 std::string error_of(const std::function<void()>& f) {

@@ -136,7 +136,7 @@ TEST(ValveBand, WrittenByPostprocessRun) {
   params.set("bifurcation/centre", "0, 0, 0.045", "test");
   params.set("bifurcation/radius", "0.004", "test");
   params.set("valve_band/cell_size", "0.001", "test");
-  const auto result = postprocess_run(params, {c.dir + "/run", "", c.dir + "/post"}, {});
+  const auto result = postprocess_run(params, {c.dir + "/run", "", c.dir + "/post", ""}, {});
   // eps: the synthetic run's fsi.used.prm has none, so the thesis value 2.5 mm.
   const auto& vb = result.at("valve_band");
   EXPECT_NEAR(vb.at("band").get<double>(), 2.5e-3 + 1e-3, 1e-15);
@@ -157,7 +157,7 @@ TEST(ValveBand, RadiusOutsideTheValveIsABadParameter) {
   params.set("valve_band/radii", "0.5, 1.5", "test");
   std::string message;
   try {
-    postprocess_run(params, {c.dir + "/run", "", c.dir + "/post"}, {});
+    postprocess_run(params, {c.dir + "/run", "", c.dir + "/post", ""}, {});
   } catch (const pulmo::InputError& e) {
     message = e.what();
   }

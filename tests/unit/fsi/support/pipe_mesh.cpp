@@ -110,4 +110,14 @@ void write_vtu(const mesh::HexMesh& mesh, const std::string& path, const std::st
   write_volume_mesh(grid, path);
 }
 
+mesh::HexMesh outlet_test_pipe() {
+  PipeSpec s;
+  s.radius = 0.01;
+  s.length = 0.04;
+  s.core = 8;
+  s.ring = 3;
+  s.layers = 12;
+  return make_pipe(s);
+}
+
 }  // namespace pulmo::fsi::testing

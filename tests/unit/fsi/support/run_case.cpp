@@ -3,6 +3,9 @@
 #include <petscsys.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
 
 #include "pipeline/log.hpp"
 #include "solver/fsi/fsi_parameters.hpp"
@@ -24,8 +27,26 @@ std::string scratch_folder(const std::string& name) {
   return dir;
 }
 
+std::vector<double> monitor_column(const std::string& folder, const std::string& name) {
+  std::ifstream in(folder + "/monitor.csv");
+  std::string line, cell;
+  std::getline(in, line);
+  int index = -1, i = 0;
+  for (std::stringstream ss(line); std::getline(ss, cell, ','); ++i)
+    if (cell == name) index = i;
+  if (index < 0) throw std::runtime_error(folder + "/monitor.csv has no column " + name);
+  std::vector<double> v;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    for (int k = 0; std::getline(ss, cell, ','); ++k)
+      if (k == index) v.push_back(std::stod(cell));
+  }
+  return v;
+}
+
 CaseResult run_case(mesh::HexMesh mesh, const std::vector<std::string>& settings, const std::string& output,
-                    std::vector<std::unique_ptr<riis::ImmersedSurface>> surfaces, const std::string& petsc_options) {
+                    std::vector<std::unique_ptr<riis::ImmersedSurface>> surfaces, const std::string& petsc_options,
+                    const std::string& restart) {
   Parameters prm;
   declare_fsi_parameters(prm);
   prm.set("output/progress", "false", "test");
@@ -37,6 +58,7 @@ CaseResult run_case(mesh::HexMesh mesh, const std::vector<std::string>& settings
   in.mesh = std::move(mesh);
   in.surfaces = std::move(surfaces);
   in.output_folder = output;
+  in.restart_folder = restart;
   time::Simulation sim(MPI_COMM_WORLD, prm, std::move(in));
   CaseResult r;
   r.summary = sim.run();

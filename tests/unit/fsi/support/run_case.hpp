@@ -19,8 +19,11 @@ struct CaseResult {
 // cleared first, so each case starts from the solver defaults.
 CaseResult run_case(mesh::HexMesh mesh, const std::vector<std::string>& settings, const std::string& output,
                     std::vector<std::unique_ptr<riis::ImmersedSurface>> surfaces = {},
-                    const std::string& petsc_options = "");
+                    const std::string& petsc_options = "", const std::string& restart = "");
 
 std::string scratch_folder(const std::string& name);  // under the build tree, emptied
+
+// Column `name` of FOLDER/monitor.csv (runtime_error when it has none).
+std::vector<double> monitor_column(const std::string& folder, const std::string& name);
 
 }  // namespace pulmo::fsi::testing
