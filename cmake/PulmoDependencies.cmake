@@ -50,6 +50,18 @@ target_include_directories(pulmo_tetgen SYSTEM INTERFACE ${TETGEN_INCLUDE_DIR})
 target_link_libraries(pulmo_tetgen INTERFACE ${TETGEN_LIBRARY})
 target_compile_definitions(pulmo_tetgen INTERFACE TETLIBRARY)
 
+# Scotch (Debian's petsc-dev depends on it): pulmo-fsi fixes its random seed so that the
+# partition, and with it a parallel run, is the same every time (solver/fsi/mesh/partition.cpp).
+find_path(SCOTCH_INCLUDE_DIR scotch.h PATH_SUFFIXES scotch)
+find_library(SCOTCH_LIBRARY scotch)
+if(SCOTCH_INCLUDE_DIR AND SCOTCH_LIBRARY)
+  set(SCOTCH_FOUND TRUE)
+endif()
+pulmo_require(SCOTCH_FOUND "Scotch (libscotch)" "libscotch-dev")
+add_library(pulmo_scotch INTERFACE)
+target_include_directories(pulmo_scotch SYSTEM INTERFACE ${SCOTCH_INCLUDE_DIR})
+target_link_libraries(pulmo_scotch INTERFACE ${SCOTCH_LIBRARY})
+
 # Explicit components: without them Debian's VTK config demands Qt5.
 set(PULMO_VTK_COMPONENTS
     CommonCore CommonDataModel CommonExecutionModel CommonTransforms CommonMath

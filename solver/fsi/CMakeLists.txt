@@ -19,7 +19,7 @@ pulmo_add_library(NAME pulmo_fsi
           time/simulation.cpp
           io/checkpoint.cpp io/run_output.cpp
           fsi_parameters.cpp
-  LIBS pulmo_pipeline pulmo_circulation pulmo_valve_geometry PkgConfig::PETSC MPI::MPI_CXX pulmo_hdf5 pulmo_muparser Eigen3::Eigen ${VTK_LIBRARIES})
+  LIBS pulmo_pipeline pulmo_circulation pulmo_valve_geometry PkgConfig::PETSC MPI::MPI_CXX pulmo_hdf5 pulmo_muparser pulmo_scotch Eigen3::Eigen ${VTK_LIBRARIES})
 if(TARGET pulmo_fsi_valve)
   target_link_libraries(pulmo_fsi PUBLIC pulmo_fsi_valve)
   target_compile_definitions(pulmo_fsi PUBLIC PULMO_HAVE_FSI_VALVE)

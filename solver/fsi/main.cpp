@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
   pulmo::Stage stage({"pulmo-fsi", "3D blood flow with a resistive immersed valve (RIIS), prescribed or full-FSI motion",
                       "Q1-Q1 hexahedra, SUPG-PSPG (VMS, thesis eq. 2.17), BDF1 with semi-implicit convection,\n"
                       "backflow stabilisation, RIIS valve (thesis 2.2, 2.5), GMRES + SIMPLE (PCFIELDSPLIT) in\n"
-                      "parallel (PETSc, PTScotch partition). Outputs in RUN/: fields.xdmf (+ HDF5),\n"
+                      "parallel (PETSc, Scotch partition). Outputs in RUN/: fields.xdmf (+ HDF5),\n"
                       "valve-NNNNNN.vtp, monitor.csv, summary.json, run.log, checkpoint/.",
                       "  pulmo-fsi --mesh hex.vtu --valve valve.vtp --bc bc.csv --prm fsi.prm -o RUN\n"
                       "  mpirun -np 2 pulmo-fsi ... -o RUN -ksp_monitor\n"

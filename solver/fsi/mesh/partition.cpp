@@ -1,6 +1,9 @@
 #include "solver/fsi/mesh/partition.hpp"
 
-#include <petscmat.h>
+#include <cstdint>
+#include <cstdio>  // before scotch.h, which uses FILE without including it
+
+#include <scotch.h>
 
 #include <algorithm>
 #include <map>
@@ -27,10 +30,6 @@ struct FaceHash {
   }
 };
 
-void check_petsc(PetscErrorCode ierr, const char* what) {
-  if (ierr) throw InternalError(fmt::format("pulmo-fsi: PETSc failed in {} (error {})", what, static_cast<int>(ierr)));
-}
-
 }  // namespace
 
 void dual_graph(const HexMesh& mesh, std::vector<GlobalIndex>& offsets, std::vector<GlobalIndex>& adjacency) {
@@ -56,6 +55,39 @@ void dual_graph(const HexMesh& mesh, std::vector<GlobalIndex>& offsets, std::vec
   }
 }
 
+namespace {
+
+// Scotch's graph partition of the CSR graph into `parts`, deterministic (Scotch 7 context
+// options: the same partition on every run).
+std::vector<int> scotch_partition(const std::vector<GlobalIndex>& offsets, const std::vector<GlobalIndex>& adjacency,
+                                  int parts, const std::string& source) {
+  const auto n = static_cast<SCOTCH_Num>(offsets.size() - 1);
+  std::vector<SCOTCH_Num> vert(offsets.begin(), offsets.end()), edge(adjacency.begin(), adjacency.end());
+  std::vector<SCOTCH_Num> part(static_cast<size_t>(n), 0);
+  SCOTCH_Context context;
+  SCOTCH_Graph graph, bound;
+  SCOTCH_Strat strategy;
+  SCOTCH_contextInit(&context);
+  SCOTCH_contextOptionSetNum(&context, SCOTCH_OPTIONNUMDETERMINISTIC, 1);
+  SCOTCH_contextOptionSetNum(&context, SCOTCH_OPTIONNUMRANDOMFIXEDSEED, 1);
+  SCOTCH_graphInit(&graph);
+  SCOTCH_graphInit(&bound);
+  SCOTCH_stratInit(&strategy);
+  int status = SCOTCH_graphBuild(&graph, 0, n, vert.data(), nullptr, nullptr, nullptr,
+                                 static_cast<SCOTCH_Num>(edge.size()), edge.data(), nullptr);
+  if (status == 0) status = SCOTCH_contextBindGraph(&context, &graph, &bound);
+  if (status == 0) status = SCOTCH_graphPart(&bound, parts, &strategy, part.data());
+  SCOTCH_stratExit(&strategy);
+  SCOTCH_graphExit(&bound);
+  SCOTCH_graphExit(&graph);
+  SCOTCH_contextExit(&context);
+  require_internal(status == 0, fmt::format("{}: Scotch could not partition the dual graph of the hexahedra "
+                                            "({} cells into {} parts)", source, n, parts));
+  return std::vector<int>(part.begin(), part.end());
+}
+
+}  // namespace
+
 std::vector<int> partition_cells(MPI_Comm comm, const HexMesh& mesh) {
   int size = 1, rank = 0;
   MPI_Comm_size(comm, &size);
@@ -65,33 +97,12 @@ std::vector<int> partition_cells(MPI_Comm comm, const HexMesh& mesh) {
   if (size == 1) return part;
   std::vector<GlobalIndex> offsets, adjacency;
   dual_graph(mesh, offsets, adjacency);
-  // Each rank hands the partitioner a contiguous block of rows of the dual graph.
-  const GlobalIndex begin = n * rank / size, end = n * (rank + 1) / size;
-  const PetscInt local_rows = to_petsc<PetscInt>(end - begin);
-  PetscInt *ia = nullptr, *ja = nullptr;
-  check_petsc(PetscMalloc1(local_rows + 1, &ia), "PetscMalloc1");
-  const GlobalIndex nnz = offsets[end] - offsets[begin];
-  check_petsc(PetscMalloc1(std::max<GlobalIndex>(nnz, 1), &ja), "PetscMalloc1");
-  for (GlobalIndex r = begin; r <= end; ++r) ia[r - begin] = to_petsc<PetscInt>(offsets[r] - offsets[begin]);
-  for (GlobalIndex k = 0; k < nnz; ++k) ja[k] = to_petsc<PetscInt>(adjacency[offsets[begin] + k]);
-  Mat adj;
-  check_petsc(MatCreateMPIAdj(comm, local_rows, to_petsc<PetscInt>(n), ia, ja, nullptr, &adj), "MatCreateMPIAdj");
-  MatPartitioning mp;
-  check_petsc(MatPartitioningCreate(comm, &mp), "MatPartitioningCreate");
-  check_petsc(MatPartitioningSetAdjacency(mp, adj), "MatPartitioningSetAdjacency");
-  check_petsc(MatPartitioningSetType(mp, MATPARTITIONINGPTSCOTCH), "MatPartitioningSetType");
-  check_petsc(MatPartitioningSetFromOptions(mp), "MatPartitioningSetFromOptions");
-  IS is_part, is_all;
-  check_petsc(MatPartitioningApply(mp, &is_part), "MatPartitioningApply");
-  check_petsc(ISAllGather(is_part, &is_all), "ISAllGather");
-  const PetscInt* p = nullptr;
-  check_petsc(ISGetIndices(is_all, &p), "ISGetIndices");
-  for (GlobalIndex c = 0; c < n; ++c) part[c] = static_cast<int>(p[c]);
-  check_petsc(ISRestoreIndices(is_all, &p), "ISRestoreIndices");
-  ISDestroy(&is_all);
-  ISDestroy(&is_part);
-  MatPartitioningDestroy(&mp);
-  MatDestroy(&adj);
+  // Rank 0 partitions the whole dual graph with Scotch in its deterministic mode (fixed
+  // seed, no thread races) and broadcasts the result: through PETSc's PTScotch the
+  // partition changed from run to run, and with it every parallel result at the solver's
+  // tolerance (two identical 2-rank runs of patient-a differed from the first step).
+  if (rank == 0) part = scotch_partition(offsets, adjacency, size, mesh.source);
+  MPI_Bcast(part.data(), static_cast<int>(n), MPI_INT, 0, comm);
   // A rank without cells would hold no nodes and break the ownership rule.
   std::vector<GlobalIndex> count(size, 0);
   for (int r : part) ++count[r];

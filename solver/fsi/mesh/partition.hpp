@@ -1,6 +1,6 @@
 // Distribution of the hexahedra over the ranks and the rank's local view of the mesh.
-// The cells are partitioned by PETSc's MatPartitioning (PTScotch by default; any type
-// through -mat_partitioning_type) on the dual graph (cells sharing a face). A node is
+// The cells are partitioned by Scotch on rank 0, in its deterministic mode, on the dual
+// graph (cells sharing a face), so that a run on N ranks is the same every time. A node is
 // owned by the lowest rank among the cells that hold it; the global (PETSc) node numbers
 // run rank by rank, in input order within a rank. Every rank computes the same maps from
 // the whole mesh, so no numbering needs communication.
