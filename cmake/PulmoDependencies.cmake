@@ -8,6 +8,23 @@ macro(pulmo_require found what package)
   endif()
 endmacro()
 
+# pulmo_header_library(TARGET name HEADER h [SUFFIX dir] LIBRARY lib WHAT text PACKAGE pkg): an
+# INTERFACE target for a C/C++ library that ships no CMake or pkg-config file, found by its
+# header and its library, or the pulmo_require failure naming the Debian package.
+function(pulmo_header_library)
+  cmake_parse_arguments(A "" "TARGET;HEADER;SUFFIX;LIBRARY;WHAT;PACKAGE" "" ${ARGN})
+  find_path(${A_TARGET}_INCLUDE_DIR ${A_HEADER} PATH_SUFFIXES ${A_SUFFIX})
+  find_library(${A_TARGET}_LIBRARY ${A_LIBRARY})
+  set(found FALSE)
+  if(${A_TARGET}_INCLUDE_DIR AND ${A_TARGET}_LIBRARY)
+    set(found TRUE)
+  endif()
+  pulmo_require(found "${A_WHAT}" "${A_PACKAGE}")
+  add_library(${A_TARGET} INTERFACE)
+  target_include_directories(${A_TARGET} SYSTEM INTERFACE ${${A_TARGET}_INCLUDE_DIR})
+  target_link_libraries(${A_TARGET} INTERFACE ${${A_TARGET}_LIBRARY})
+endfunction()
+
 find_package(PkgConfig QUIET)
 pulmo_require(PKG_CONFIG_FOUND "pkg-config" "pkg-config")
 
@@ -39,28 +56,13 @@ pulmo_require(Eigen3_FOUND "Eigen 3" "libeigen3-dev")
 find_package(CGAL QUIET)
 pulmo_require(CGAL_FOUND "CGAL" "libcgal-dev")
 
-find_path(TETGEN_INCLUDE_DIR tetgen.h)
-find_library(TETGEN_LIBRARY tet)
-if(TETGEN_INCLUDE_DIR AND TETGEN_LIBRARY)
-  set(TETGEN_FOUND TRUE)
-endif()
-pulmo_require(TETGEN_FOUND "TetGen (libtet)" "libtet1.5-dev")
-add_library(pulmo_tetgen INTERFACE)
-target_include_directories(pulmo_tetgen SYSTEM INTERFACE ${TETGEN_INCLUDE_DIR})
-target_link_libraries(pulmo_tetgen INTERFACE ${TETGEN_LIBRARY})
+pulmo_header_library(TARGET pulmo_tetgen HEADER tetgen.h LIBRARY tet WHAT "TetGen (libtet)" PACKAGE libtet1.5-dev)
 target_compile_definitions(pulmo_tetgen INTERFACE TETLIBRARY)
 
-# Scotch (Debian's petsc-dev depends on it): pulmo-fsi fixes its random seed so that the
-# partition, and with it a parallel run, is the same every time (solver/fsi/mesh/partition.cpp).
-find_path(SCOTCH_INCLUDE_DIR scotch.h PATH_SUFFIXES scotch)
-find_library(SCOTCH_LIBRARY scotch)
-if(SCOTCH_INCLUDE_DIR AND SCOTCH_LIBRARY)
-  set(SCOTCH_FOUND TRUE)
-endif()
-pulmo_require(SCOTCH_FOUND "Scotch (libscotch)" "libscotch-dev")
-add_library(pulmo_scotch INTERFACE)
-target_include_directories(pulmo_scotch SYSTEM INTERFACE ${SCOTCH_INCLUDE_DIR})
-target_link_libraries(pulmo_scotch INTERFACE ${SCOTCH_LIBRARY})
+# Scotch (Debian's petsc-dev depends on it): pulmo-fsi partitions with it in its deterministic
+# mode, so that a parallel run is the same every time (solver/fsi/mesh/partition.cpp).
+pulmo_header_library(TARGET pulmo_scotch HEADER scotch.h SUFFIX scotch LIBRARY scotch WHAT "Scotch (libscotch)"
+                     PACKAGE libscotch-dev)
 
 # Explicit components: without them Debian's VTK config demands Qt5.
 set(PULMO_VTK_COMPONENTS
@@ -92,15 +94,8 @@ pulmo_require(nlohmann_json_FOUND "nlohmann-json" "nlohmann-json3-dev")
 find_package(fmt QUIET)
 pulmo_require(fmt_FOUND "fmt" "libfmt-dev")
 
-find_path(MUPARSER_INCLUDE_DIR muParser.h PATH_SUFFIXES muparser)
-find_library(MUPARSER_LIBRARY muparser)
-if(MUPARSER_INCLUDE_DIR AND MUPARSER_LIBRARY)
-  set(MUPARSER_FOUND TRUE)
-endif()
-pulmo_require(MUPARSER_FOUND "muparser" "libmuparser-dev")
-add_library(pulmo_muparser INTERFACE)
-target_include_directories(pulmo_muparser SYSTEM INTERFACE ${MUPARSER_INCLUDE_DIR})
-target_link_libraries(pulmo_muparser INTERFACE ${MUPARSER_LIBRARY})
+pulmo_header_library(TARGET pulmo_muparser HEADER muParser.h SUFFIX muparser LIBRARY muparser WHAT "muparser"
+                     PACKAGE libmuparser-dev)
 
 find_package(GTest QUIET)
 pulmo_require(GTest_FOUND "GoogleTest" "libgtest-dev")

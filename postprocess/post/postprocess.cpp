@@ -378,7 +378,6 @@ std::vector<PlotEntry> write_plots(const fs::path& tmp, const StepTables& t, con
 // 0D model gives with the same pressures (one-way), or from the 0D model alone (two-way).
 // The --circulation table, read and checked before any work.
 Table read_circulation_table(const std::string& file) {
-  require_input(fs::is_regular_file(file), fmt::format("--circulation {}: no such file", file));
   const Table zero_d = read_csv(file);
   require_input(zero_d.has("t") && zero_d.has("Q_PV") && zero_d.rows() > 1,
                 fmt::format("--circulation {}: not a pulmo-circulation circulation.csv (needs columns t and Q_PV)", file));

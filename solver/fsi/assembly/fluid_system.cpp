@@ -26,7 +26,7 @@ FluidSystem::FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, 
   PULMO_PETSC(MatSetOption(matrix_, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
   PULMO_PETSC(MatSetOption(matrix_, MAT_KEEP_NONZERO_PATTERN, PETSC_TRUE));
   rhs_ = dofs.create_ghosted_vector();
-  has_outlet_models_ = !bcs.modelled_outlets().empty() || !coupled_columns_.empty();
+  has_low_rank_ = !bcs.modelled_outlets().empty() || !coupled_columns_.empty();
   const auto& dn = bcs.dirichlet_nodes();
   for (LocalIndex l = 0; l < mesh.n_owned; ++l)
     if (dn.count(mesh.input_id[l])) {
@@ -105,7 +105,7 @@ void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficie
   PULMO_PETSC(VecSetValues(guess, nd, dirichlet_rows_.data(), values.data(), INSERT_VALUES));
   PULMO_PETSC(VecAssemblyBegin(guess));
   PULMO_PETSC(VecAssemblyEnd(guess));
-  if (has_outlet_models_ && (coupled_dt_ != k.dt || columns_changed_)) build_outlet_coupling(k.dt);
+  if (has_low_rank_ && (coupled_dt_ != k.dt || columns_changed_)) build_outlet_coupling(k.dt);
 }
 
 void FluidSystem::set_column_resistances(const std::vector<double>& c) {

@@ -82,7 +82,7 @@ class FluidSystem {
   Mat outlet_fluxes_ = nullptr, coupled_ = nullptr;
   Vec outlet_resistances_ = nullptr;
   double coupled_dt_ = 0;
-  bool has_outlet_models_ = false;  // found once: assemble() runs every step
+  bool has_low_rank_ = false;  // modelled outlets or coupled columns, found once: assemble() runs every step
   std::vector<std::vector<int>> coupled_columns_;
   std::vector<double> column_resistances_;
   bool columns_changed_ = false;

@@ -181,7 +181,7 @@ BoundaryConditions::BoundaryConditions(const Parameters& prm, const mesh::HexMes
     const auto [name, source] = split_entry(e, p_where);
     auto& b = add(name, Kind::pressure, p_where);
     // Two-way: a 0D pressure name is the coupling's (CirculationLink), not a bc.csv column.
-    const bool coupled = two_way && (source == "p_RV" || source == "p_AR_PUL" || source == "p_VEN_PUL");
+    const bool coupled = two_way && (source == source_rv || source == source_arterial || source == source_venous);
     if (coupled) b.circulation_source = source;
     b.signal.emplace(coupled ? std::string("0") : source, bc_table, p_where + " of " + name);
   }

@@ -45,6 +45,11 @@ struct OutletModel {
   double capacitor_pressure(double dt, double capacitor_previous, double flow) const;  // P_C^n [Pa]
 };
 
+// The 0D pressures a pressure boundary may take in the two-way coupling (circulation_link.hpp).
+inline constexpr const char* source_rv = "p_RV";
+inline constexpr const char* source_arterial = "p_AR_PUL";
+inline constexpr const char* source_venous = "p_VEN_PUL";
+
 struct Boundary {
   int tag = 0;
   std::string name;

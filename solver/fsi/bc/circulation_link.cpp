@@ -14,9 +14,6 @@ namespace circ = pulmo::circulation;
 namespace {
 
 constexpr double ml_per_m3 = 1e6;
-constexpr const char* source_rv = "p_RV";
-constexpr const char* source_arterial = "p_AR_PUL";
-constexpr const char* source_venous = "p_VEN_PUL";
 
 }  // namespace
 
@@ -38,7 +35,7 @@ void declare_circulation_parameters(Parameters& prm) {
 
 bool two_way_coupling(const Parameters& prm) { return prm.get_text("circulation/coupling") == "two-way"; }
 
-CirculationLink::CirculationLink(const Parameters& prm, double t0, double dt) : dt_(dt), t_(t0) {
+CirculationLink::CirculationLink(const Parameters& prm, double t0, double dt, bool restarting) : dt_(dt) {
   const std::string file = prm.get_text("circulation/parameter file");
   require_input(!file.empty(), "parameter 'circulation/coupling' = two-way needs 'circulation/parameter file' (a "
                                "pulmo-circulation .prm, e.g. its circulation.used.prm)");
@@ -46,6 +43,7 @@ CirculationLink::CirculationLink(const Parameters& prm, double t0, double dt) : 
                 fmt::format("parameter 'circulation/parameter file': no such file '{}'", file));
   const circ::Setup setup = circ::CoupledCirculation::read_setup(file);
   circulation_ = std::make_unique<circ::CoupledCirculation>(setup, dt);
+  if (restarting) return;
   const bool limit_cycle = prm.get_text("circulation/initial state") == "limit cycle";
   state_ = limit_cycle ? circulation_->periodic_state(t0) : setup.initial;
   beat_start_ = state_;
@@ -58,6 +56,7 @@ CirculationLink::CirculationLink(const Parameters& prm, double t0, double dt) : 
 }
 
 void CirculationLink::attach(const BoundaryConditions& bcs, int upstream_tag) {
+  bcs_ = &bcs;
   const std::string where = "parameter 'boundary conditions/pressure' (two-way coupling)";
   for (const auto& b : bcs.boundaries()) {
     if (b.kind != Kind::pressure) continue;
@@ -103,18 +102,32 @@ CirculationLink::StepTerms CirculationLink::prepare(double t_prev) {
   return terms;
 }
 
-void CirculationLink::advance(double t_prev, const Flows& flows, double capacitor_volume) {
-  const circ::ExternalFlows q{flows.valve * ml_per_m3, flows.arterial * ml_per_m3, flows.venous * ml_per_m3};
+void CirculationLink::advance(double t_prev, const std::map<int, double>& outflow,
+                              const std::map<int, double>& capacitors) {
+  circ::ExternalFlows q;
+  q.valve = -outflow.at(inlet_tag_) * ml_per_m3;
+  for (int tag : arterial_tags_) q.arterial += outflow.at(tag) * ml_per_m3;
+  double capacitor_volume = 0;  // [m^3]
+  for (int tag : venous_tags_) {
+    const OutletModel& m = bcs_->boundary(tag).outlet;
+    if (m.kind != OutletModel::Kind::rcr) {
+      q.venous += outflow.at(tag) * ml_per_m3;
+      continue;
+    }
+    // The capacitor's outflow over the step, P_C^n / Rd (the BDF1 step of OutletModel).
+    q.venous += capacitors.at(tag) / m.r_d * ml_per_m3;
+    capacitor_volume += m.c * capacitors.at(tag);
+  }
   const double p_seen = lin_.p_RV + lin_.dp_RV_dvalve * (q.valve - last_.valve);
   state_ = circulation_->step(t_prev, state_, q);
   last_ = q;
-  t_ = t_prev + dt_;
+  const double t = t_prev + dt_;
   const std::string bad = circ::unphysical(state_);
   if (!bad.empty())
     throw NumericalError(fmt::format("two-way coupling, t = {:.6g} s: the 0D state is not physical ({}) with the 3D "
                                      "flows Q_valve = {:.4g} mL/s, Q_arterial = {:.4g} mL/s",
-                                     t_, bad, q.valve, q.arterial));
-  const auto a = circulation_->algebraic(t_, state_);
+                                     t, bad, q.valve, q.arterial));
+  const auto a = circulation_->algebraic(t, state_);
   mismatch_ = std::max(mismatch_, std::abs(a.p_RV - p_seen));
   volume_ = circ::total_volume(circulation_->model(), state_) + capacitor_volume * ml_per_m3;
   volume_drift_ = std::max(volume_drift_, std::abs(volume_ - volume_start_) / volume_start_);

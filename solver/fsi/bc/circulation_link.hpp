@@ -31,8 +31,9 @@ bool two_way_coupling(const Parameters& prm);
 class CirculationLink {
  public:
   // Reads the 0D model ('circulation/parameter file') and its state at t0 (the limit cycle,
-  // or the file's initial state). InputError for a missing file or bad values.
-  CirculationLink(const Parameters& prm, double t0, double dt);
+  // or the file's initial state; none when `restarting`: restore() gives it). InputError for
+  // a missing file or bad values.
+  CirculationLink(const Parameters& prm, double t0, double dt, bool restarting);
   double period() const { return circulation_->model().period; }
   // Checks that every pressure boundary names a 0D pressure it may take (upstream: p_RV;
   // pressure outlets: p_AR_PUL; resistance and RCR outlets: p_VEN_PUL) and fixes the columns.
@@ -47,13 +48,11 @@ class CirculationLink {
     std::vector<double> resistance;
   };
   StepTerms prepare(double t_prev);
-  // The step's accepted flows [m^3/s]: into the 3D domain through the inlet, out through
-  // the pressure outlets, and the modelled outlets' distal flow into the veins. Advances
-  // the 0D state; `capacitor_volume` [m^3] is the RCR capacitors' stored volume after it.
-  struct Flows {
-    double valve = 0, arterial = 0, venous = 0;
-  };
-  void advance(double t_prev, const Flows& flows, double capacitor_volume);
+  // Advances the 0D state with the step's accepted flows: `outflow` by tag [m^3/s, out of the
+  // domain] (the inlet's drains V_RV, the pressure outlets' fill C_AR,PUL, a resistance
+  // outlet's fills C_VEN,PUL) and the RCR capacitors' pressures P_C^n by tag [Pa] (their
+  // P_C / Rd fills C_VEN,PUL, their C P_C is blood).
+  void advance(double t_prev, const std::map<int, double>& outflow, const std::map<int, double>& capacitors);
 
   const circulation::State& state() const { return state_; }
   // The 0D compartments plus the RCR capacitors [mL] (the rigid 3D volume is constant).
@@ -76,6 +75,7 @@ class CirculationLink {
   circulation::State state_{};
   circulation::ExternalFlows last_{};         // the last accepted step's flows [mL/s]
   circulation::StepLinearisation lin_{};      // of the step being solved
+  const BoundaryConditions* bcs_ = nullptr;
   int inlet_tag_ = -1;
   std::vector<int> arterial_tags_, venous_tags_;
   double dt_ = 0;
@@ -83,7 +83,6 @@ class CirculationLink {
   double mismatch_ = 0;       // largest |p_RV the 3D saw - the 0D's p_RV| [mmHg]
   double ejected_ = 0;        // int Q_valve dt over the run [mL]
   double p_rv_max_ = 0, p_ar_max_ = 0, q_valve_max_ = 0;
-  double t_ = 0;
   circulation::State beat_start_{};
   struct Beat {
     double end_time, v_rv_change, state_change;

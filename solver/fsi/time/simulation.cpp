@@ -47,7 +47,7 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   require_input(n_steps_ >= 1, fmt::format("parameters 'time/start time' ({} s), 'time/end time' ({} s) and "
                                            "'time/time step' ({} s) give no time step",
                                            t0_, t_end, dt_));
-  start_circulation(t_end);
+  start_circulation(t_end, !in.restart_folder.empty());
   const double t_last = t0_ + n_steps_ * dt_;
   log::info("pulmo-fsi: mesh '{}': {} hexahedra, {} nodes, {} unknowns, length unit m", mesh_.source,
             mesh_.n_cells(), mesh_.n_nodes(), 4 * mesh_.n_nodes());
@@ -128,7 +128,7 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   start_valve_series(in.restart_folder);
 }
 
-void Simulation::start_circulation(double t_end) {
+void Simulation::start_circulation(double t_end, bool restarting) {
   const long cycles = prm_.get_int("circulation/cycles");
   if (!bc::two_way_coupling(prm_)) {
     require_input(cycles == 1, fmt::format("parameter 'circulation/cycles' = {} (--cycles) needs 'circulation/coupling' "
@@ -136,7 +136,7 @@ void Simulation::start_circulation(double t_end) {
                                            cycles));
     return;
   }
-  circulation_ = std::make_unique<bc::CirculationLink>(prm_, t0_, dt_);
+  circulation_ = std::make_unique<bc::CirculationLink>(prm_, t0_, dt_, restarting);
   const double period = circulation_->period();
   const bool one_period = std::abs(t_end - t0_ - period) <= 1e-9 * period;
   if (one_period) steps_per_cycle_ = n_steps_;  // a beat's end is recorded, also for a restart's sake
@@ -154,22 +154,9 @@ void Simulation::start_circulation(double t_end) {
 
 void Simulation::advance_circulation(double t_prev,
                                      const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures) {
-  bc::CirculationLink::Flows q;
-  double capacitor_volume = 0;
-  for (const auto& b : bcs_->boundaries()) {
-    const double flow = measures.at(b.tag).flow_rate;
-    if (b.circulation_source == "p_RV") q.valve -= flow;
-    if (b.circulation_source == "p_AR_PUL") q.arterial += flow;
-    if (b.circulation_source != "p_VEN_PUL") continue;
-    if (b.outlet.kind == bc::OutletModel::Kind::rcr) {
-      // The capacitor's outflow over the step, P_C^n / Rd (BDF1, advance_outlets).
-      q.venous += capacitor_.at(b.tag) / b.outlet.r_d;
-      capacitor_volume += b.outlet.c * capacitor_.at(b.tag);
-    } else {
-      q.venous += flow;
-    }
-  }
-  circulation_->advance(t_prev, q, capacitor_volume);
+  std::map<int, double> outflow;
+  for (const auto& [tag, m] : measures) outflow[tag] = m.flow_rate;
+  circulation_->advance(t_prev, outflow, capacitor_);
   if (steps_per_cycle_ > 0 && step_ % steps_per_cycle_ == 0) circulation_->end_beat(t_);
 }
 

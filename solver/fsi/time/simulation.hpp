@@ -160,7 +160,7 @@ class Simulation {
   // Two-way coupling: the 0D model in lock-step (null in one-way mode), its beats (--cycles).
   std::unique_ptr<bc::CirculationLink> circulation_;
   long steps_per_cycle_ = 0;
-  void start_circulation(double t_end);
+  void start_circulation(double t_end, bool restarting);
   void advance_circulation(double t_prev, const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures);
   // The share of the inflow (the upstream boundary's) leaving through `tag`.
   double inflow_share(const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures, int tag) const;
