@@ -11,7 +11,7 @@
 # (data/defaults/<stage>.<RES>.prm, else data/defaults/<stage>.prm), then the case's own
 # (CASE/<stage>.<RES>.prm, else CASE/<stage>.prm), which overrides only what it sets (the
 # calibrated valve of data/cases/patient-*/fsi.<RES>.prm). CASE/case.mk may set the variables below (SURFACE,
-# SURFACE_UNIT, CIRC_PRESET, TEMPLATE, FSI_PRESSURE, OUTLETS, OUTLET_SPLIT). Outputs go to
+# SURFACE_UNIT, CIRC_PRESET, TEMPLATE, FSI_PRESSURE, OUTLETS, OUTLET_SPLIT, FSI_FLAGS). Outputs go to
 # runs/<case>/<RES>/.
 # VALVE=full-fsi|instantaneous|... overrides the fsi parameter file's valve/motion.
 
@@ -148,7 +148,8 @@ coupling_flags = $(if $(COUPLED),--set circulation/coupling=two-way \
 outlet_flags = $(if $(filter resistance rcr,$(OUTLETS)),--set "boundary conditions/$(OUTLETS)=$$($(OUTLETS_PY) $(OUTLETS) \
   $(RUN)/surface.quality.json $(1) --split $(OUTLET_SPLIT))")
 
-# fsi_run(name, prm stage, folder): pulmo-fsi with the parameter file of <prm stage>.
+# fsi_run(name, prm stage, folder): pulmo-fsi with the parameter file of <prm stage>, then
+# FSI_FLAGS (more pulmo-fsi options for every run of the case, e.g. --set time/adaptive=true).
 define fsi_run
 $(3)/summary.json: $(RUN)/hex.vtu $(RUN)/valve.vtp $(RUN)/circulation/bc.csv $(call prm_of,$(2))
 	$$(call say,$(1): 3D-0D fluid-valve solver on $(NP) ranks (thesis 2.5; 4.3-4.5))
@@ -156,7 +157,7 @@ $(3)/summary.json: $(RUN)/hex.vtu $(RUN)/valve.vtp $(RUN)/circulation/bc.csv $(c
 	$(MPIRUN) $(BIN)/pulmo-fsi --mesh $(RUN)/hex.vtu --valve $(RUN)/valve.vtp \
 	  --bc $(RUN)/circulation/bc.csv $(call prm_flag,$(2)) \
 	  --set "boundary conditions/pressure=$$(pressure_map)" $$(call outlet_flags,$(RUN)/circulation/summary.json) \
-	  $$(coupling_flags) $(if $(filter fsi,$(1)),$(if $(VALVE),--set valve/motion=$(VALVE))) -o $(3)
+	  $$(coupling_flags) $(if $(filter fsi,$(1)),$(if $(VALVE),--set valve/motion=$(VALVE))) $(FSI_FLAGS) -o $(3)
 endef
 
 # post_run(name, fsi folder, post folder)

@@ -365,6 +365,11 @@ std::vector<PlotEntry> write_plots(const fs::path& tmp, const StepTables& t, con
       plot("monitor.csv", *monitor, {{"0d_V_RV", "0D V_RV", 1}}, "right-ventricular volume, two-way coupling",
            "[mL]", "coupled_volume");
     }
+    if (monitor->has("dt")) {  // adaptive steps: where the run spent them
+      const auto& dt = monitor->column("dt");
+      if (!dt.empty() && *std::max_element(dt.begin(), dt.end()) > 1.0001 * *std::min_element(dt.begin(), dt.end()))
+        plot("monitor.csv", *monitor, {{"dt", "dt", 1e3}}, "time step (time/adaptive)", "[ms]", "time_step");
+    }
     if (monitor->has("ode_fluid"))
       plot("monitor.csv", *monitor, {{"ode_fluid", "fluid stress jump term", 1}},
            "transvalvular fluid stress jump (thesis fig. 4.13)", "[N]", "fluid_stress_jump");

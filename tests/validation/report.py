@@ -35,6 +35,8 @@ SOURCES = [
     ("womersley", "validation.fsi.womersley", "fsi-validation/womersley/womersley.json"),
     ("womersley_inlets", "validation.fsi.womersley_inlets", "fsi-validation/womersley/inlets.json"),
     ("two_way", "validation.coupling.two_way", "coupling-validation/patient-a/two-way.json"),
+    ("adaptive_steps", "validation.fsi.adaptive_steps.patient-a.thesis",
+     "fsi-validation/adaptive-patient-a-thesis/adaptive-steps.json"),
 ]
 
 
@@ -250,6 +252,9 @@ def main():
         lines += section_womersley(results["womersley_inlets"])[2:] + [""]
     if results["two_way"]:
         lines += section_two_way(results["two_way"]) + [""]
+    if results["adaptive_steps"]:
+        lines += ["### Adaptive time steps against the fixed step, patient-a at thesis resolution (adaptive_steps.py)",
+                  ""] + results["adaptive_steps"]["table"] + [""]
     if results["tree_split"]:
         lines += section_tree(results["tree_split"], results["tree_iterations"]) + [""]
     if results["many_outlets"]:

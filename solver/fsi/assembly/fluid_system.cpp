@@ -1,6 +1,7 @@
 #include "solver/fsi/assembly/fluid_system.hpp"
 
 #include <algorithm>
+#include <memory>
 
 #include "solver/fsi/petsc_check.hpp"
 
@@ -63,11 +64,13 @@ void add_into_ghosted(Vec v, Add add) {
 }  // namespace
 
 void FluidSystem::assemble(double t, Vec previous, const kernels::FluidCoefficients& k,
-                           const riis::ValveBand* band, Vec guess) {
+                           const riis::ValveBand* band, Vec guess, Vec history) {
   PULMO_PETSC(MatZeroEntries(matrix_));
   add_into_ghosted(rhs_, [&](PetscScalar* b) {
     dofs::GhostedArray prev(previous, true);
-    add_cells(prev, k, band, b);
+    std::unique_ptr<dofs::GhostedArray> hist;
+    if (history) hist = std::make_unique<dofs::GhostedArray>(history, true);
+    add_cells(prev, hist.get(), k, band, b);
     // Neumann faces: traction -p n and backflow stabilisation.
     kernels::FaceSystem fs;
     std::array<Vec3, 4> fx, fu;
@@ -268,8 +271,8 @@ void FluidSystem::build_insertion_map() {
   }
 }
 
-void FluidSystem::add_cells(const dofs::GhostedArray& prev, const kernels::FluidCoefficients& k,
-                            const riis::ValveBand* band, PetscScalar* b) {
+void FluidSystem::add_cells(const dofs::GhostedArray& prev, const dofs::GhostedArray* history,
+                            const kernels::FluidCoefficients& k, const riis::ValveBand* band, PetscScalar* b) {
   const bool direct = !block_offset_.empty();
   MatrixParts parts;
   PetscScalar *diagonal = nullptr, *off_diagonal = nullptr;
@@ -279,7 +282,7 @@ void FluidSystem::add_cells(const dofs::GhostedArray& prev, const kernels::Fluid
     if (parts.off_diagonal) PULMO_PETSC(MatSeqAIJGetArray(parts.off_diagonal, &off_diagonal));
   }
   kernels::ElementSystem es;
-  std::array<Vec3, 8> x, u;
+  std::array<Vec3, 8> x, u, h;
   PetscInt idx[8];
   constexpr int nd = kernels::element_dofs;
   for (size_t c = 0; c < mesh_.cells.size(); ++c) {
@@ -287,9 +290,11 @@ void FluidSystem::add_cells(const dofs::GhostedArray& prev, const kernels::Fluid
     for (int a = 0; a < 8; ++a) {
       x[a] = mesh_.points[cell[a]];
       u[a] = prev.velocity(cell[a]);
+      if (history) h[a] = history->velocity(cell[a]);
       idx[a] = cell[a];
     }
-    kernels::assemble_vms_element(x, u, k, band ? band->cell(static_cast<LocalIndex>(c)) : nullptr, es);
+    kernels::assemble_vms_element(x, u, k, band ? band->cell(static_cast<LocalIndex>(c)) : nullptr, es,
+                                  history ? &h : nullptr);
     for (int a = 0; a < 8; ++a)
       for (int i = 0; i < 4; ++i) b[4 * cell[a] + i] += es.rhs[4 * a + i];
     if (!direct) {

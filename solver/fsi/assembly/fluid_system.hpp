@@ -37,10 +37,12 @@ class FluidSystem {
   FluidSystem(const FluidSystem&) = delete;
   FluidSystem& operator=(const FluidSystem&) = delete;
 
-  // Assembles the step to time t from u^{n-1} = `previous` (a ghosted vector) and sets
-  // `guess`'s Dirichlet entries to their values at t.
+  // Assembles the step to time t from the convecting velocity `previous` (a ghosted
+  // vector; BDF1: u^{n-1}) and the BDF history velocity `history` (null: `previous`, see
+  // kernels::FluidCoefficients::mass_factor) and sets `guess`'s Dirichlet entries to their
+  // values at t.
   void assemble(double t, Vec previous, const kernels::FluidCoefficients& k, const riis::ValveBand* band,
-                Vec guess);
+                Vec guess, Vec history = nullptr);
   // The leaflet-velocity part b1 of the rhs (A x = b0 + c' b1; implicit valve coupling)
   // into `b1` (a ghosted vector of this system's layout): the band cells' terms
   // for u_Gamma = eta g, zero on the Dirichlet rows. Same `previous`, k and band as the
@@ -71,8 +73,8 @@ class FluidSystem {
   const mesh::LocalMesh& mesh_;
   const dofs::DofMap& dofs_;
   const bc::BoundaryConditions& bcs_;
-  void add_cells(const dofs::GhostedArray& prev, const kernels::FluidCoefficients& k, const riis::ValveBand* band,
-                 PetscScalar* b);
+  void add_cells(const dofs::GhostedArray& prev, const dofs::GhostedArray* history, const kernels::FluidCoefficients& k,
+                 const riis::ValveBand* band, PetscScalar* b);
   void build_insertion_map();
   // U (the modelled outlets' b vectors, then the coupled columns' summed ones, Dirichlet
   // rows zero) and the MATLRC operator for the time step dt; rebuilt only when dt or a

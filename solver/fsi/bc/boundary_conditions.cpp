@@ -207,6 +207,13 @@ BoundaryConditions::BoundaryConditions(const Parameters& prm, const mesh::HexMes
   for (auto& b : boundaries_) {
     face_geometry(mesh, b);
     if (b.signal) b.signal->check_covers(t0, t_end);
+    double low = 0, high = 0;
+    for (int i = 0; b.signal && i <= 400; ++i) {
+      const double v = (*b.signal)(t0 + (t_end - t0) * i / 400.0);
+      low = i == 0 ? v : std::min(low, v);
+      high = i == 0 ? v : std::max(high, v);
+    }
+    signal_range_.push_back(high - low);
     if (b.kind == Kind::flow)
       require_input(b.profile_flux > 0, fmt::format("{}: the inlet '{}' has no interior node for a flow profile",
                                                     mesh.source, b.name));
@@ -223,6 +230,17 @@ BoundaryConditions::BoundaryConditions(const Parameters& prm, const mesh::HexMes
   // The inlet whose treatment 'inlet treatment' sets: named "inlet", else tag 2.
   for (const auto& b : boundaries_)
     if (b.name == "inlet" || (b.tag == tag_inlet && inlet_tag_ < 0)) inlet_tag_ = b.tag;
+}
+
+double BoundaryConditions::signal_change(double t, double t1) const {
+  double change = 0;
+  for (size_t i = 0; i < boundaries_.size(); ++i) {
+    if (!(signal_range_[i] > 0)) continue;
+    const TimeSignal& s = *boundaries_[i].signal;
+    const double at = s(t);
+    change = std::max({change, std::abs(s(t1) - at) / signal_range_[i], std::abs(s(0.5 * (t + t1)) - at) / signal_range_[i]});
+  }
+  return change;
 }
 
 void BoundaryConditions::read_outlet_models(const Parameters& prm, const mesh::HexMesh& mesh) {

@@ -88,12 +88,17 @@ class BoundaryConditions {
   // boundary named "inlet", else tag 2) gets 'boundary conditions/inlet treatment', every
   // other one the thesis's backflow stabilisation with 'backflow beta'.
   kernels::FaceTreatment face_treatment(int tag) const;
+  // The largest change of a boundary signal from t to t1 (at t1 and halfway), relative to
+  // the signal's range over the run (sampled at 400 intervals); 0 without varying signals.
+  // The adaptive step's boundary-data limit ('time/boundary change per step').
+  double signal_change(double t, double t1) const;
 
  private:
   void read_outlet_models(const Parameters& prm, const mesh::HexMesh& mesh);
   std::vector<Boundary> boundaries_;
   std::map<int, size_t> index_;
   std::map<GlobalIndex, int> dirichlet_;
+  std::vector<double> signal_range_;  // per boundary (0: constant or none)
   double beta_ = 1;
   std::string inlet_treatment_ = "backflow";
   int inlet_tag_ = -1;

@@ -27,6 +27,26 @@ void write_dataset(hid_t file, const char* name, const std::vector<double>& v, h
   if (s < 0) throw InputError(fmt::format("cannot write dataset {} of a checkpoint", name));
 }
 
+bool has_dataset(const std::string& path, const std::string& name) {
+  const auto datasets = h5_dataset_names(path);
+  return std::find(datasets.begin(), datasets.end(), name) != datasets.end();
+}
+
+// A solution in input order (u, v, w, p per node) into the ghosted vector v (ghosts too).
+void scatter_solution(const mesh::LocalMesh& mesh, const std::vector<double>& u, const std::vector<double>& p, Vec v) {
+  Vec local;
+  PULMO_PETSC(VecGhostGetLocalForm(v, &local));
+  PetscScalar* x = nullptr;
+  PULMO_PETSC(VecGetArray(local, &x));
+  for (LocalIndex l = 0; l < mesh.n_local(); ++l) {
+    const auto i = static_cast<size_t>(mesh.input_id[l]);
+    for (int c = 0; c < 3; ++c) x[4 * l + c] = u[3 * i + c];
+    x[4 * l + 3] = p[i];
+  }
+  PULMO_PETSC(VecRestoreArray(local, &x));
+  PULMO_PETSC(VecGhostRestoreLocalForm(v, &local));
+}
+
 }  // namespace
 
 std::vector<double> gather_solution(MPI_Comm comm, const mesh::LocalMesh& mesh, Vec solution) {
@@ -55,8 +75,10 @@ std::vector<double> gather_solution(MPI_Comm comm, const mesh::LocalMesh& mesh, 
 }
 
 void write_checkpoint(MPI_Comm comm, const std::string& folder, const mesh::LocalMesh& mesh, Vec solution,
-                      const CheckpointState& s) {
+                      const CheckpointState& s, const std::vector<Vec>& history) {
   const auto all = gather_solution(comm, mesh, solution);
+  std::vector<std::vector<double>> earlier;
+  for (Vec h : history) earlier.push_back(gather_solution(comm, mesh, h));
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   if (rank == 0) {
@@ -86,13 +108,18 @@ void write_checkpoint(MPI_Comm comm, const std::string& folder, const mesh::Loca
     scalars.insert(scalars.end(), s.outlet_capacitors.begin(), s.outlet_capacitors.end());
     write_dataset(file, "/state", scalars, scalars.size(), 1);
     if (!s.circulation.empty()) write_dataset(file, "/circulation", s.circulation, s.circulation.size(), 1);
+    if (!s.time_steps.empty()) write_dataset(file, "/time_steps", s.time_steps, s.time_steps.size(), 1);
+    if (!s.time_control.empty()) write_dataset(file, "/time_control", s.time_control, s.time_control.size(), 1);
+    for (size_t k = 0; k < earlier.size(); ++k)
+      write_dataset(file, fmt::format("/history_{}", k + 1).c_str(), earlier[k], n, 4);
     H5Fclose(file);
     out.commit();
   }
   MPI_Barrier(comm);
 }
 
-CheckpointState read_checkpoint(const std::string& folder, const mesh::LocalMesh& mesh, Vec solution) {
+CheckpointState read_checkpoint(const std::string& folder, const mesh::LocalMesh& mesh, Vec solution,
+                                const std::vector<Vec>& history) {
   const std::string path = folder + "/checkpoint/state.h5";
   require_input(std::filesystem::exists(path),
                 fmt::format("--restart {}: no checkpoint '{}' (a run writes one every 'output/checkpoint every' "
@@ -112,25 +139,27 @@ CheckpointState read_checkpoint(const std::string& folder, const mesh::LocalMesh
   s.n_nodes = static_cast<long>(st[8]);
   s.n_cells = static_cast<long>(st[9]);
   s.outlet_capacitors.assign(st.begin() + 10, st.end());
-  const auto datasets = h5_dataset_names(path);
-  if (std::find(datasets.begin(), datasets.end(), "/circulation") != datasets.end())
-    s.circulation = h5_read_doubles(path, "/circulation");
+  if (has_dataset(path, "/circulation")) s.circulation = h5_read_doubles(path, "/circulation");
+  if (has_dataset(path, "/time_steps")) s.time_steps = h5_read_doubles(path, "/time_steps");
+  if (has_dataset(path, "/time_control")) s.time_control = h5_read_doubles(path, "/time_control");
   require_input(s.n_nodes == mesh.n_global_nodes,
                 fmt::format("'{}': the checkpoint has {} nodes but the mesh has {}; restart with the same mesh",
                             path, s.n_nodes, mesh.n_global_nodes));
-  const auto u = h5_read_doubles(path, "/velocity");
-  const auto p = h5_read_doubles(path, "/pressure");
-  Vec local;
-  PULMO_PETSC(VecGhostGetLocalForm(solution, &local));
-  PetscScalar* x = nullptr;
-  PULMO_PETSC(VecGetArray(local, &x));
-  for (LocalIndex l = 0; l < mesh.n_local(); ++l) {
-    const auto i = static_cast<size_t>(mesh.input_id[l]);
-    for (int c = 0; c < 3; ++c) x[4 * l + c] = u[3 * i + c];
-    x[4 * l + 3] = p[i];
+  scatter_solution(mesh, h5_read_doubles(path, "/velocity"), h5_read_doubles(path, "/pressure"), solution);
+  for (size_t k = 0; k < history.size(); ++k) {
+    const std::string name = fmt::format("/history_{}", k + 1);
+    if (!has_dataset(path, name)) break;
+    const auto all = h5_read_doubles(path, name);
+    require_input(all.size() == 4 * static_cast<size_t>(mesh.n_global_nodes),
+                  fmt::format("'{}': dataset {} has {} values, not 4 per node", path, name, all.size()));
+    std::vector<double> u(3 * static_cast<size_t>(mesh.n_global_nodes)), p(static_cast<size_t>(mesh.n_global_nodes));
+    for (size_t i = 0; i < p.size(); ++i) {
+      for (int c = 0; c < 3; ++c) u[3 * i + c] = all[4 * i + c];
+      p[i] = all[4 * i + 3];
+    }
+    scatter_solution(mesh, u, p, history[k]);
+    s.history_count = static_cast<int>(k + 1);
   }
-  PULMO_PETSC(VecRestoreArray(local, &x));
-  PULMO_PETSC(VecGhostRestoreLocalForm(solution, &local));
   return s;
 }
 

@@ -24,14 +24,23 @@ struct CheckpointState {
   // Two-way coupling: the 0D state and its running figures (CirculationLink::checkpoint),
   // the dataset /circulation; empty (no dataset) in one-way runs.
   std::vector<double> circulation;
+  // The accepted time steps of the run so far, the latest last (/time_steps), and the step
+  // controller's state (/time_control: the next step's proposal, c' two steps back); empty
+  // in checkpoints written before adaptive steps existed.
+  std::vector<double> time_steps, time_control;
+  // How many earlier solutions (u^{n-2}, u^{n-3}: BDF2 and the error estimate) the
+  // checkpoint holds (/history_1, /history_2), set by read_checkpoint.
+  int history_count = 0;
 };
 
-// Collective. Writes `folder`/state.h5 (folder created).
+// Collective. Writes `folder`/state.h5 (folder created), with the earlier solutions
+// `history` (u^{n-2} first).
 void write_checkpoint(MPI_Comm comm, const std::string& folder, const mesh::LocalMesh& mesh, Vec solution,
-                      const CheckpointState& state);
-// Collective. Reads `folder`/state.h5 into `solution` (a ghosted vector); InputError
-// if it belongs to another mesh.
-CheckpointState read_checkpoint(const std::string& folder, const mesh::LocalMesh& mesh, Vec solution);
+                      const CheckpointState& state, const std::vector<Vec>& history = {});
+// Collective. Reads `folder`/state.h5 into `solution` and as many of the earlier solutions
+// as it holds into `history` (ghosted vectors); InputError if it belongs to another mesh.
+CheckpointState read_checkpoint(const std::string& folder, const mesh::LocalMesh& mesh, Vec solution,
+                                const std::vector<Vec>& history = {});
 
 // The whole solution in input order, on every rank: 4 values per node (u, v, w, p).
 std::vector<double> gather_solution(MPI_Comm comm, const mesh::LocalMesh& mesh, Vec solution);

@@ -1,5 +1,6 @@
 #include "solver/fsi/kernels/vms_element.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/LU>
@@ -40,7 +41,7 @@ using V8 = Eigen::Matrix<double, 8, 1>;
 double tau_m(const FluidCoefficients& k, const Vec3& w, const Mat3& metric, double sigma) {
   const double rho = k.density, mu = k.viscosity;
   const double g_contract = (metric.array() * metric.array()).sum();  // G:G
-  const double dt = k.tau_dt > 0 ? k.tau_dt : k.dt;
+  const double dt = k.tau_dt > 0 ? k.tau_dt : k.tau_dt_max > 0 ? std::min(k.dt, k.tau_dt_max) : k.dt;
   const double s = rho * rho / (dt * dt) + rho * rho * w.dot(metric * w) +
                    k.c_r * mu * mu * g_contract + sigma * sigma;
   return 1.0 / std::sqrt(s);
@@ -48,17 +49,19 @@ double tau_m(const FluidCoefficients& k, const Vec3& w, const Mat3& metric, doub
 
 void assemble_vms_element_reference(const std::array<Vec3, nodes_per_hex>& x,
                                     const std::array<Vec3, nodes_per_hex>& u_prev, const FluidCoefficients& k,
-                                    const ResistiveData* valve, ElementSystem& out) {
+                                    const ResistiveData* valve, ElementSystem& out,
+                                    const std::array<Vec3, nodes_per_hex>* history) {
   out.matrix.fill(0.0);
   out.rhs.fill(0.0);
-  const double rho = k.density, mu = k.viscosity, rdt = rho / k.dt;
+  const double rho = k.density, mu = k.viscosity, rdt = rho / k.dt, rdt_mass = rdt * k.mass_factor;
   const auto& quad = hex_gauss_2x2x2();
   constexpr int nd = element_dofs;
   for (int q = 0; q < 8; ++q) {
     const HexGeometry geo = hex_geometry(x, quad[q].xi);
     const double dv = geo.det_j * quad[q].weight;
-    Vec3 w = Vec3::Zero();
+    Vec3 w = Vec3::Zero(), h = Vec3::Zero();
     for (int b = 0; b < 8; ++b) w += geo.n[b] * u_prev[b];
+    for (int b = 0; b < 8; ++b) h += geo.n[b] * (history ? (*history)[b] : u_prev[b]);
     const double sigma = valve && valve->active ? valve->sigma[q] : 0.0;
     const Vec3 sigma_ug = valve && valve->active ? valve->sigma_u_gamma[q] : Vec3::Zero();
     double tm = 0, tc = 0;
@@ -70,10 +73,10 @@ void assemble_vms_element_reference(const std::array<Vec3, nodes_per_hex>& x,
     std::array<double, 8> conv, op;
     for (int a = 0; a < 8; ++a) {
       conv[a] = rho * w.dot(geo.grad_n[a]);
-      op[a] = rdt * geo.n[a] + conv[a] + sigma * geo.n[a];
+      op[a] = rdt_mass * geo.n[a] + conv[a] + sigma * geo.n[a];
     }
-    // r_M's known part (moved to the right-hand side): rho/dt u^{n-1} + sigma u_Gamma.
-    const Vec3 known = rdt * w + sigma_ug;
+    // r_M's known part (moved to the right-hand side): rho/dt h + sigma u_Gamma.
+    const Vec3 known = rdt * h + sigma_ug;
     for (int a = 0; a < 8; ++a) {
       const double na = geo.n[a];
       const Vec3& ga = geo.grad_n[a];
@@ -108,25 +111,27 @@ void assemble_vms_element_reference(const std::array<Vec3, nodes_per_hex>& x,
 
 void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
                           const std::array<Vec3, nodes_per_hex>& u_prev,
-                          const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out) {
+                          const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out,
+                          const std::array<Vec3, nodes_per_hex>* history) {
   // The same terms as assemble_vms_element_reference (see there for each one's origin),
   // written as sums over the Gauss points q of products of per-point 8-vectors: with the
   // point values stacked as rows of 8 x 8 (point x node) matrices, each kind of term of the
   // element matrix is one small matrix product X^T diag(weight) Y (vectorised by Eigen),
   // scattered once into the 32 x 32 matrix.
-  const double rho = k.density, mu = k.viscosity, rdt = rho / k.dt;
+  const double rho = k.density, mu = k.viscosity, rdt = rho / k.dt, rdt_mass = rdt * k.mass_factor;
   const auto& ref = reference_hex();
   const auto& quad = hex_gauss_2x2x2();
-  Mat38 xs, us;
+  Mat38 xs, us, hs;
   for (int a = 0; a < 8; ++a) {
     xs.col(a) = x[a];
     us.col(a) = u_prev[a];
+    hs.col(a) = history ? (*history)[a] : u_prev[a];
   }
   const bool active = valve && valve->active;
   M8x24 grad;        // row q: dN/dx, dN/dy, dN/dz at point q (8 nodes each)
   M8 shape, op, test, conv;  // row q: N, operator of r_M on N, N + tau_M conv, rho w.grad N
   V8 dv, dv_tc, dv_tm;
-  Eigen::Matrix<double, 8, 3> known;  // row q: rho/dt u^{n-1} + sigma u_Gamma
+  Eigen::Matrix<double, 8, 3> known;  // row q: rho/dt h + sigma u_Gamma
   for (int q = 0; q < 8; ++q) {
     const Row8& n = ref.n[q];
     const Mat3 jac = xs * ref.dn[q].transpose();
@@ -143,9 +148,10 @@ void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
     for (int i = 0; i < 3; ++i) grad.block<1, 8>(q, 8 * i) = g.row(i);
     shape.row(q) = n;
     conv.row(q) = rho * (w.transpose() * g);
-    op.row(q) = (rdt + sigma) * n + conv.row(q);
+    op.row(q) = (rdt_mass + sigma) * n + conv.row(q);
     test.row(q) = n + tm * conv.row(q);
-    known.row(q) = (rdt * w + (active ? valve->sigma_u_gamma[q] : Vec3::Zero())).transpose();
+    const Vec3 h = history ? Vec3(hs * n.transpose()) : w;
+    known.row(q) = (rdt * h + (active ? valve->sigma_u_gamma[q] : Vec3::Zero())).transpose();
     dv_tc[q] = dv[q] * tc;
     dv_tm[q] = dv[q] * tm;
   }

@@ -1,4 +1,5 @@
-// One hexahedron's contribution to the linear system of a BDF1 step (thesis eq. 2.18):
+// One hexahedron's contribution to the linear system of a BDF1 step (thesis eq. 2.18), or
+// of a variable-step BDF2 step (mass factor a0 and the history velocity h below):
 // Galerkin Navier-Stokes with semi-implicit convection u^{n-1}.grad u^n, the resistive
 // term of the immersed valve, and SUPG-PSPG in the VMS form of eq. 2.17 with
 //   tau_M = (rho^2/dt^2 + rho^2 w.G w + C_r mu^2 G:G + sigma^2)^(-1/2),
@@ -22,7 +23,11 @@ struct FluidCoefficients {
   double density = 1060;     // rho [kg/m^3]
   double viscosity = 3.5e-3;  // mu [Pa s]
   double dt = 1e-4;           // [s]
+  // BDF: rho (a0 u^n - h)/dt with h = -(a1 u^{n-1} + a2 u^{n-2}) the history velocity
+  // (time/bdf_scheme.hpp); BDF1: a0 = 1, h = u^{n-1}.
+  double mass_factor = 1;     // a0
   double tau_dt = 0;          // [s] the time scale of tau_M's rho/dt term; 0: dt (thesis)
+  double tau_dt_max = 0;      // [s] with tau_dt = 0: min(dt, this) (adaptive steps); 0: dt
   double c_r = 30;            // C_r = 60 * 2^(r-2) for r = 1
   bool symmetric_viscous = true;  // mu (grad u + grad u^T) : grad v, else mu grad u : grad v
   bool supg_pspg = true;
@@ -42,16 +47,20 @@ struct ElementSystem {
   std::array<double, element_dofs> rhs;
 };
 
-// x: node coordinates [m]; u_prev: u^{n-1} at the nodes [m/s].
+// x: node coordinates [m]; u_prev: the convecting velocity w at the nodes [m/s] (BDF1:
+// u^{n-1}; BDF2: its extrapolation to t^n); history: the BDF history velocity h (null: h =
+// u_prev, the BDF1 step).
 void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
                           const std::array<Vec3, nodes_per_hex>& u_prev,
-                          const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out);
+                          const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out,
+                          const std::array<Vec3, nodes_per_hex>* history = nullptr);
 
 // The same element system, computed term by term per Gauss point and node pair (the
 // first implementation, kept as the reference the optimised kernel is tested against).
 void assemble_vms_element_reference(const std::array<Vec3, nodes_per_hex>& x,
                                     const std::array<Vec3, nodes_per_hex>& u_prev, const FluidCoefficients& k,
-                                    const ResistiveData* valve, ElementSystem& out);
+                                    const ResistiveData* valve, ElementSystem& out,
+                                    const std::array<Vec3, nodes_per_hex>* history = nullptr);
 
 // The part of the element right-hand side that the leaflet velocity contributes: the rhs
 // of assemble_vms_element with r_M's known part reduced to sigma u_Gamma (no rho/dt

@@ -91,6 +91,12 @@ double ValveMotion::prescribed(double t) const {
   }
 }
 
+std::vector<double> ValveMotion::instants() const {
+  if (mode_ == Mode::instantaneous) return {std::min(t_open_, t_close_), std::max(t_open_, t_close_)};
+  if (mode_ == Mode::table) return table_.column("t");
+  return {};
+}
+
 ValveState ValveMotion::advance(const ValveState& s, double t_prev, double dt, const ValveIntegrals& in) const {
   ValveState next;
   next.c_previous = s.c;

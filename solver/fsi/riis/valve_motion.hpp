@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "pipeline/params.hpp"
 #include "pipeline/table.hpp"
@@ -50,6 +51,9 @@ class ValveMotion {
   double leaflet_velocity_scale() const { return mode_ == Mode::instantaneous || on_off_ ? 0.0 : 1.0; }
   // c at time t for the prescribed modes.
   double prescribed(double t) const;
+  // The prescribed modes' instants where c jumps or changes slope (instantaneous: the
+  // opening and closing times; table: its rows' times), sorted; adaptive steps land on them.
+  std::vector<double> instants() const;
   // Advance the state from t^{n-1} to t^n = t_prev + dt.
   ValveState advance(const ValveState& s, double t_prev, double dt, const ValveIntegrals& integrals) const;
   // The geometry the surface takes for state c: the fraction f c of the template's opening

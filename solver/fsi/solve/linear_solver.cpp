@@ -29,6 +29,11 @@ void declare_parameters(Parameters& prm) {
             "rebuild the preconditioner at the next step once GMRES needs more than this factor times the "
             "iterations of the step that built it",
             1.0)
+      .real("linear solver/preconditioner rebuild dt change", 1.0, "",
+            "rebuild the preconditioner once the time step's mass term a0 / dt (time/adaptive, BDF2) has changed by "
+            "more than this fraction since it was built (1: by a factor 2; smaller changes are left to the "
+            "'rebuild growth' test of the iterations)",
+            0.0)
       .real("linear solver/preconditioner rebuild opening change", 0.05, "",
             "rebuild the preconditioner once the valve opening has moved by more than this since it was built, "
             "or the valve appeared or vanished (the resistive term changes the matrix most)",

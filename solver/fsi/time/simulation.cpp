@@ -35,6 +35,22 @@ int upstream_boundary(const mesh::HexMesh& mesh, const bc::BoundaryConditions& b
   return -1;
 }
 
+StepControl step_control(const Parameters& prm) {
+  StepControl c;
+  c.adaptive = prm.get_bool("time/adaptive");
+  c.order = prm.get_text("time/scheme") == "bdf2" ? 2 : 1;
+  c.dt = prm.get_real("time/time step");
+  c.dt_min = prm.get_real("time/dt min");
+  c.dt_max = prm.get_real("time/dt max");
+  c.tolerance = prm.get_real("time/tolerance");
+  c.absolute_tolerance = prm.get_real("time/absolute tolerance");
+  require_input(!c.adaptive || (c.dt_min <= c.dt && c.dt <= c.dt_max),
+                fmt::format("parameters 'time/dt min' = {} s, 'time/time step' = {} s (the first step) and 'time/dt "
+                            "max' = {} s: time/adaptive needs dt min <= time step <= dt max",
+                            c.dt_min, c.dt, c.dt_max));
+  return c;
+}
+
 }  // namespace
 
 Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in)
@@ -43,12 +59,16 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   t0_ = prm.get_real("time/start time");
   dt_ = prm.get_real("time/time step");
   const double t_end = prm.get_real("time/end time");
+  stepper_ = std::make_unique<TimeStepper>(step_control(prm));
+  const bool adaptive = stepper_->control().adaptive;
   n_steps_ = std::lround((t_end - t0_) / dt_);
-  require_input(n_steps_ >= 1, fmt::format("parameters 'time/start time' ({} s), 'time/end time' ({} s) and "
-                                           "'time/time step' ({} s) give no time step",
-                                           t0_, t_end, dt_));
+  require_input(adaptive ? t_end > t0_ : n_steps_ >= 1,
+                fmt::format("parameters 'time/start time' ({} s), 'time/end time' ({} s) and 'time/time step' ({} s) "
+                            "give no time step",
+                            t0_, t_end, dt_));
   start_circulation(t_end, !in.restart_folder.empty());
-  const double t_last = t0_ + n_steps_ * dt_;
+  const double t_last = adaptive ? t_end : t0_ + n_steps_ * dt_;
+  t_end_ = t_last;
   log::info("pulmo-fsi: mesh '{}': {} hexahedra, {} nodes, {} unknowns, length unit m", mesh_.source,
             mesh_.n_cells(), mesh_.n_nodes(), 4 * mesh_.n_nodes());
   // 1. Boundary conditions first: a bad parameter file should fail before partitioning.
@@ -84,20 +104,33 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
     b1_ = dofs_->create_ghosted_vector();
     x1_ = dofs_->create_ghosted_vector();
   }
+  for (int k = 0; k < history_needed(); ++k) x_back_[k] = dofs_->create_ghosted_vector();
+  if (stepper_->control().order == 2) {
+    x_convecting_ = dofs_->create_ghosted_vector();
+    x_history_ = dofs_->create_ghosted_vector();
+  }
   valve_.c = motion_->mode() == riis::ValveMotion::Mode::full_fsi ? prm.get_real("valve/initial opening")
                                                                   : motion_->prescribed(t0_);
   if (motion_->mode() == riis::ValveMotion::Mode::none) valve_.c = 0;
   valve_.c_previous = valve_.c;
   t_ = t0_;
   if (!in.restart_folder.empty()) {
-    const auto s = io::read_checkpoint(in.restart_folder, local_, x_);
-    require_input(std::abs(s.dt - dt_) <= 1e-12 * dt_ && std::abs(s.t0 - t0_) <= 1e-12 * std::max(1.0, t0_),
+    const std::vector<Vec> history(x_back_.begin(), x_back_.begin() + history_needed());
+    const auto s = io::read_checkpoint(in.restart_folder, local_, x_, history);
+    // Adaptive runs check t0 only: their dt is the controller's.
+    require_input((adaptive || std::abs(s.dt - dt_) <= 1e-12 * dt_) && std::abs(s.t0 - t0_) <= 1e-12 * std::max(1.0, t0_),
                   fmt::format("--restart {}: the checkpoint ran with t0 = {} s, dt = {} s but the parameters say "
                               "t0 = {} s, dt = {} s",
                               in.restart_folder, s.t0, s.dt, t0_, dt_));
-    require_input(s.step < n_steps_, fmt::format("--restart {}: the checkpoint is at step {} (t = {} s), already at "
-                                                 "or past the end time",
-                                                 in.restart_folder, s.step, s.t));
+    require_input(adaptive ? s.t < t_end_ - 1e-9 * stepper_->control().dt_min : s.step < n_steps_,
+                  fmt::format("--restart {}: the checkpoint is at step {} (t = {} s), already at or past the end time",
+                              in.restart_folder, s.step, s.t));
+    back_count_ = std::min(s.history_count, history_needed());
+    if (!s.time_steps.empty() && s.time_control.size() >= 2) {
+      stepper_->restore(s.time_steps, s.time_control[0]);
+      dc_dt_before_ = s.time_control[1];
+      if (adaptive) dt_ = s.dt;
+    }
     require_input(s.outlet_capacitors.size() == capacitor_.size(),
                   fmt::format("--restart {}: the checkpoint holds {} RCR capacitor pressure(s) but the parameters "
                               "declare {} RCR outlet(s) ('boundary conditions/rcr')",
@@ -136,6 +169,9 @@ void Simulation::start_circulation(double t_end, bool restarting) {
                                            cycles));
     return;
   }
+  require_input(!prm_.get_bool("time/adaptive"),
+                "parameter 'time/adaptive' = true: the two-way coupling ('circulation/coupling' = two-way) advances "
+                "its 0D model with the fixed 'time/time step' only; set time/adaptive = false");
   circulation_ = std::make_unique<bc::CirculationLink>(prm_, t0_, dt_, restarting);
   const double period = circulation_->period();
   const bool one_period = std::abs(t_end - t0_ - period) <= 1e-9 * period;
@@ -186,6 +222,9 @@ Simulation::~Simulation() {
   VecDestroy(&x_older_);
   VecDestroy(&b1_);
   VecDestroy(&x1_);
+  for (Vec& v : x_back_) VecDestroy(&v);
+  VecDestroy(&x_convecting_);
+  VecDestroy(&x_history_);
 }
 
 void Simulation::check_valves() {
@@ -214,7 +253,9 @@ void Simulation::check_valves() {
   // elastic term must pull towards closure for every c in (0, 1] (model-notes section 4);
   // refuse parameters that would push the valve open instead.
   if (motion_->needs_integrals()) {
-    if (!motion_->implicit_coupling()) valve::check_damping_step(prm_.get_real("valve/valve damping"), dt_);
+    if (!motion_->implicit_coupling())
+      valve::check_damping_step(prm_.get_real("valve/valve damping"),
+                                stepper_->control().adaptive ? stepper_->control().dt_max : dt_);
     check_band_elastic_sign();
   }
 #endif
@@ -365,7 +406,7 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previ
   const bool eta = band_->parameters().velocity_fraction > 0 && motion_->leaflet_velocity_scale() > 0;
   if (eta && !valve::implicit_valve_stays_at_bound(valve_.c, drive)) {
     const double t0 = MPI_Wtime();
-    system_->assemble_valve_velocity_rhs(x_prev_, coefficients_, *band_, b1_);
+    system_->assemble_valve_velocity_rhs(step_convecting_, coefficients_, *band_, b1_);
     assembly_s += MPI_Wtime() - t0;
     r1 = solver_->solve(system_->op(), system_->matrix(), b1_, x1_, false, prm_.get_real("valve/velocity solve tolerance"));
     system_->zero_dirichlet_rows(x1_);  // a loose solve need not leave them at b1's 0
@@ -392,7 +433,7 @@ void Simulation::save_last_good_state(long step, double t_previous, const riis::
   s.c = before.c;
   s.dc_dt = before.dc_dt;
   s.c_previous = before.c_previous;
-  io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, s);
+  io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, s, history_vectors());
   std::swap(x_, x_prev_);
 }
 
@@ -446,7 +487,13 @@ io::CheckpointState Simulation::checkpoint_state() const {
   s.n_cells = mesh_.n_cells();
   for (const auto& [tag, pc] : capacitor_) s.outlet_capacitors.push_back(pc);
   if (circulation_) s.circulation = circulation_->checkpoint();
+  s.time_steps = stepper_->history();
+  s.time_control = {stepper_->proposal(), dc_dt_before_};
   return s;
+}
+
+std::vector<Vec> Simulation::history_vectors() const {
+  return std::vector<Vec>(x_back_.begin(), x_back_.begin() + back_count_);
 }
 
 void Simulation::write_outputs(long step, double t) {
@@ -462,6 +509,10 @@ void Simulation::write_outputs(long step, double t) {
 bool Simulation::preconditioner_due(long n, int last_iterations) const {
   if (pc_.force || n - pc_.built_step >= prm_.get_int("linear solver/preconditioner rebuild every")) return true;
   if (last_iterations > prm_.get_real("linear solver/preconditioner rebuild growth") * pc_.iterations) return true;
+  // The mass term rho a0 / dt dominates the velocity block: a changed step is a changed matrix.
+  const double mass = coefficients_.mass_factor / dt_;
+  if (std::abs(std::log(mass / pc_.mass)) > std::log1p(prm_.get_real("linear solver/preconditioner rebuild dt change")))
+    return true;
   if (band_->empty()) return false;
   return motion_->surface_present(valve_.c) != pc_.present ||
          std::abs(motion_->geometric_opening(valve_.c) - pc_.opening) >
@@ -472,6 +523,7 @@ void Simulation::preconditioner_built(long n, int iterations) {
   pc_.force = false;
   pc_.built_step = n;
   pc_.iterations = std::max(1, iterations);
+  pc_.mass = coefficients_.mass_factor / dt_;
   pc_.opening = motion_->geometric_opening(valve_.c);
   pc_.present = motion_->surface_present(valve_.c);
 }
@@ -491,7 +543,7 @@ Simulation::RunSettings Simulation::run_settings() const {
 
 std::vector<std::string> Simulation::monitor_columns(const RunSettings& run) const {
   // Monitor columns (pipeline/README.md).
-  std::vector<std::string> columns = {"t", "c", "dc_dt"};
+  std::vector<std::string> columns = {"t", "dt", "c", "dc_dt"};
   for (const auto& b : bcs_->boundaries()) columns.push_back("Q_" + b.name);
   for (const auto& b : bcs_->boundaries()) columns.push_back("p_" + b.name);
   for (const auto& b : bcs_->boundaries())
@@ -500,7 +552,7 @@ std::vector<std::string> Simulation::monitor_columns(const RunSettings& run) con
   columns.push_back("u_max");
   columns.push_back("dp_in_out");
   for (const char* c : {"krylov_its", "converged", "step_s", "assembly_s", "level_set_s", "pc_setup_s", "solve_s",
-                        "output_s"})
+                        "output_s", "step_error"})
     columns.push_back(c);
   if (circulation_)
     for (const auto& c : circulation_->monitor_columns()) columns.push_back(c);
@@ -531,6 +583,7 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
                                                    const riis::ValveState& before, riis::ValveIntegrals& integrals,
                                                    StepTimes& st, RunTotals& totals) {
   PULMO_PETSC(VecCopy(x_, x_prev_));
+  prepare_bdf(step_order_);
   if (run.extrapolate && have_older_) PULMO_PETSC(VecAXPBY(x_, -1.0, 2.0, x_older_));  // 2 x^n - x^(n-1)
   const double t1 = MPI_Wtime();
   auto sources = outlet_explicit_pressures();
@@ -540,7 +593,7 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
     system_->set_column_resistances(terms.resistance);
   }
   system_->set_outlet_pressures(sources);
-  system_->assemble(t, x_prev_, coefficients_, band_->empty() ? nullptr : band_.get(), x_);
+  system_->assemble(t, step_convecting_, coefficients_, band_->empty() ? nullptr : band_.get(), x_, step_history_);
   st.assembly = MPI_Wtime() - t1;
   auto r = solver_->solve(system_->op(), system_->matrix(), system_->rhs(), x_, preconditioner_due(n, totals.last_its));
   st.setup = r.setup_s;
@@ -674,10 +727,11 @@ void Simulation::advance_outlets(const std::map<int, assembly::FluidSystem::Boun
   for (auto& [tag, pc] : capacitor_) pc = bcs_->boundary(tag).outlet.capacitor_pressure(dt_, pc, measures.at(tag).flow_rate);
 }
 
-void Simulation::write_step_outputs(const RunSettings& run, long n, double t) {
-  if (n % run.every == 0 || n == n_steps_) write_outputs(n, t);
-  if (n % run.checkpoint_every == 0 || n == n_steps_) {
-    io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, checkpoint_state());
+void Simulation::write_step_outputs(const RunSettings& run, long n, double t_prev, double t) {
+  const bool last = is_last_step(n, t);
+  if (output_due(n, t_prev, t, run) || last) write_outputs(n, t);
+  if (n % run.checkpoint_every == 0 || last) {
+    io::write_checkpoint(comm_, output_->folder() + "/checkpoint", local_, x_, checkpoint_state(), history_vectors());
     pc_.force = true;  // a run restarted from here builds its preconditioner afresh: so do we
     have_older_ = false;  // and has no x^(n-1) for its first initial guess: nor do we
     if (x1_) PULMO_PETSC(VecSet(x1_, 0.0));  // nor the previous x1 (implicit coupling)
@@ -688,7 +742,7 @@ void Simulation::write_monitor_row(const RunSettings& run, const std::vector<std
                                    const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures,
                                    const solve::LinearSolver::Result& r, const StepTimes& st,
                                    const riis::ValveIntegrals& integrals) {
-  std::vector<double> row = {t, valve_.c, valve_.dc_dt};
+  std::vector<double> row = {t, dt_, valve_.c, valve_.dc_dt};
   for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).flow_rate);
   for (const auto& b : bcs_->boundaries()) row.push_back(measures.at(b.tag).mean_pressure);
   for (const auto& b : bcs_->boundaries())
@@ -697,7 +751,7 @@ void Simulation::write_monitor_row(const RunSettings& run, const std::vector<std
   row.push_back(max_velocity_);
   row.push_back(series_.jump.back());
   row.insert(row.end(), {static_cast<double>(r.iterations), r.converged ? 1.0 : 0.0, st.total, st.assembly,
-                         st.level_set, st.setup, st.solve, st.output});
+                         st.level_set, st.setup, st.solve, st.output, last_error_});
   if (circulation_) {
     const auto zero_d = circulation_->monitor_values(t);
     row.insert(row.end(), zero_d.begin(), zero_d.end());
@@ -724,36 +778,239 @@ void Simulation::run_step(const RunSettings& run, const std::vector<std::string>
   const double step_start = MPI_Wtime();
   StepTimes st;
   const long n = step_ + 1;
-  const double t_prev = t_, t = t0_ + n * dt_;
-  // Algorithm 1, steps 1-2.
-  riis::ValveIntegrals integrals;
+  const double t_prev = t_;
   const riis::ValveState before = valve_;
-  advance_valve(run, before, t_prev, integrals, totals);
-  // Step 3: move the surface, update the level set.
-  double t1 = MPI_Wtime();
-  if (band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c),
-                    motion_->leaflet_velocity_scale() * valve_.dc_dt))
-    ++totals.level_set_updates;
-  st.level_set = MPI_Wtime() - t1;
-  // Step 4: assemble and solve.
-  const auto r = solve_fluid(run, n, t, before, integrals, st, totals);
+  riis::ValveIntegrals integrals;
+  solve::LinearSolver::Result r;
+  StepChoice choice;
+  double error = 0;
+  for (;;) {  // adaptive: until a step is accepted
+    choice = choose_step(n, t_prev);
+    dt_ = choice.step.dt;
+    step_order_ = choice.order;
+    // Algorithm 1, steps 1-2.
+    valve_ = before;
+    integrals = {};
+    advance_valve(run, before, t_prev, integrals, totals);
+    if (const std::string why = valve_rejection(before); !why.empty()) {
+      reject_step(why, std::numeric_limits<double>::infinity(), totals, dt_);
+      continue;
+    }
+    // Step 3: move the surface, update the level set.
+    double t1 = MPI_Wtime();
+    if (band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c),
+                      motion_->leaflet_velocity_scale() * valve_.dc_dt))
+      ++totals.level_set_updates;
+    st.level_set += MPI_Wtime() - t1;
+    // Step 4: assemble and solve.
+    r = solve_fluid(run, n, choice.t, before, integrals, st, totals);
+    error = stepper_->control().adaptive ? step_error(choice.order) : 0.0;
+    const std::string why = rejection(before, r, error);
+    if (why.empty()) break;
+    PULMO_PETSC(VecCopy(x_prev_, x_));
+    reject_step(why, r.converged ? error : std::numeric_limits<double>::infinity(), totals,
+                valve_left_bound(before) ? prm_.get_real("time/valve event step") : dt_);
+  }
+  const double t = choice.t;
   step_ = n;
   t_ = t;
   // Step 5: checks (collective), monitor, outputs.
   check_solution(n, t, before);
   check_convergence(run, r, n, t, t_prev, before, totals);
-  t1 = MPI_Wtime();
+  stepper_->accepted(choice.step, error, choice.order);
+  last_error_ = error;
+  dc_dt_before_ = before.dc_dt;
+  accept_history();
+  totals.dt_smallest = totals.steps_done ? std::min(totals.dt_smallest, dt_) : dt_;
+  totals.dt_largest = std::max(totals.dt_largest, dt_);
+  double t1 = MPI_Wtime();
   const auto measures = measure_boundaries(totals);
   advance_outlets(measures);
   if (circulation_) advance_circulation(t_prev, measures);
   series_.t.push_back(t);
   series_.c.push_back(valve_.c);
   series_.jump.push_back(totals.last_jump);
-  write_step_outputs(run, n, t);
+  write_step_outputs(run, n, t_prev, t);
   st.output = MPI_Wtime() - t1;
   st.total = MPI_Wtime() - step_start;
   write_monitor_row(run, columns, t, measures, r, st, integrals);
   totals.add(st, r.iterations);
+}
+
+Simulation::StepChoice Simulation::choose_step(long n, double t_prev) const {
+  StepChoice c;
+  const bool adaptive = stepper_->control().adaptive;
+  c.step = stepper_->next_step(t_prev, adaptive ? step_limit(t_prev) : 0.0, adaptive ? landing_targets(t_prev)
+                                                                                      : std::vector<double>{});
+  c.t = !adaptive ? t0_ + n * c.step.dt : c.step.target >= 0 ? c.step.target : t_prev + c.step.dt;
+  if (adaptive) c.step.dt = c.t - t_prev;  // the step that lands exactly
+  c.order = stepper_->control().order == 2 && back_count_ >= 1 ? 2 : 1;
+  return c;
+}
+
+double Simulation::step_limit(double t) const {
+  const StepControl& control = stepper_->control();
+  double limit = std::numeric_limits<double>::infinity();
+  const double dc_max = 1.0 / static_cast<double>(prm_.get_int("time/steps per valve motion"));
+  // The valve: |dc| <= 1/N per step, from c' and c'' (Full FSI) or from c(t) itself (table).
+  if (motion_->mode() == riis::ValveMotion::Mode::full_fsi) {
+    const double speed = std::abs(valve_.dc_dt);
+    const double dt_last = stepper_->history().empty() ? control.dt : stepper_->history().back();
+    const double acceleration = std::abs(valve_.dc_dt - dc_dt_before_) / dt_last;
+    if (speed > 0) limit = std::min(limit, dc_max / speed);
+    if (acceleration > 0) limit = std::min(limit, std::sqrt(2 * dc_max / acceleration));
+  } else if (motion_->mode() == riis::ValveMotion::Mode::table) {
+    double dt = std::min(stepper_->proposal(), control.dt_max);
+    while (dt > control.dt_min && std::abs(motion_->prescribed(t + dt) - motion_->prescribed(t)) > dc_max) dt *= 0.5;
+    limit = std::min(limit, dt);
+  }
+  // The boundary data: each signal changes by at most the given fraction of its range.
+  const double fraction = prm_.get_real("time/boundary change per step");
+  double dt = std::min({stepper_->proposal(), control.dt_max, limit});
+  while (dt > control.dt_min && bcs_->signal_change(t, t + dt) > fraction) dt *= 0.7;
+  return std::min(limit, dt);
+}
+
+std::vector<double> Simulation::landing_targets(double t) const {
+  std::vector<double> targets = motion_->instants();
+  // An instantaneous jump happens in the step that ends on its instant: that step is at
+  // most 'valve event step' long, so that the event's start (the last sample at the bound,
+  // pipeline/valve_events.hpp) is placed to that accuracy.
+  if (motion_->mode() == riis::ValveMotion::Mode::instantaneous)
+    for (double instant : motion_->instants()) targets.push_back(instant - prm_.get_real("time/valve event step"));
+  const double interval = prm_.get_real("output/interval");
+  if (interval > 0) targets.push_back(t0_ + (std::floor((t - t0_) / interval + 1e-9) + 1) * interval);
+  targets.push_back(t_end_);
+  std::sort(targets.begin(), targets.end());
+  std::vector<double> after;
+  for (double target : targets)
+    if (target > t && target <= t_end_) after.push_back(target);
+  return after;
+}
+
+void Simulation::prepare_bdf(int order) {
+  coefficients_.dt = dt_;
+  if (order == 1) {
+    coefficients_.mass_factor = 1;
+    step_convecting_ = x_prev_;
+    step_history_ = nullptr;
+    return;
+  }
+  const BdfCoefficients a = bdf_coefficients(2, dt_, stepper_->history().back());
+  coefficients_.mass_factor = a.a0;
+  PULMO_PETSC(VecCopy(x_prev_, x_convecting_));
+  PULMO_PETSC(VecAXPBY(x_convecting_, a.w2, a.w1, x_back_[0]));  // w1 u^{n-1} + w2 u^{n-2}
+  PULMO_PETSC(VecCopy(x_prev_, x_history_));
+  PULMO_PETSC(VecAXPBY(x_history_, -a.a2, -a.a1, x_back_[0]));  // -(a1 u^{n-1} + a2 u^{n-2})
+  step_convecting_ = x_convecting_;
+  step_history_ = x_history_;
+}
+
+double Simulation::step_error(int order) const {
+  // The predictor needs order + 1 earlier solutions: u^{n-1} and back_count_ more.
+  if (back_count_ < order) return 0.0;
+  std::vector<double> steps = {dt_};
+  const auto& history = stepper_->history();
+  for (int k = 0; k < order; ++k) steps.push_back(history[history.size() - 1 - k]);
+  const ErrorEstimator e = error_estimator(order, steps);
+  const std::array<Vec, 3> past = {x_prev_, x_back_[0], x_back_[1]};
+  const PetscScalar* x = nullptr;
+  std::array<const PetscScalar*, 3> p{};
+  PULMO_PETSC(VecGetArrayRead(x_, &x));
+  for (int j = 0; j <= order; ++j) PULMO_PETSC(VecGetArrayRead(past[j], &p[j]));
+  // The root mean square of e over the velocity dofs (CVODE's norm): a maximum would be
+  // ruled by the few nodes the moving leaflets sweep, where the velocity is not smooth in
+  // time at a fixed node (their resolution is the valve limit's, step_limit).
+  double sums[2] = {0, 0}, largest = 0;  // sum of e^2, count; max |u|
+  for (LocalIndex l = 0; l < local_.n_owned; ++l)
+    for (int c = 0; c < 3; ++c) {
+      const PetscInt i = 4 * l + c;
+      double predicted = 0;
+      for (int j = 0; j <= order; ++j) predicted += e.weights[j] * p[j][i];
+      const double err = e.factor * (x[i] - predicted);
+      sums[0] += err * err;
+      sums[1] += 1;
+      largest = std::max(largest, std::abs(x[i]));
+    }
+  for (int j = 0; j <= order; ++j) PULMO_PETSC(VecRestoreArrayRead(past[j], &p[j]));
+  PULMO_PETSC(VecRestoreArrayRead(x_, &x));
+  double total[2];
+  MPI_Allreduce(sums, total, 2, MPI_DOUBLE, MPI_SUM, comm_);
+  largest = allreduce(comm_, largest, MPI_MAX);
+  const double rms = std::sqrt(total[0] / std::max(total[1], 1.0));
+  return std::isfinite(rms) ? stepper_->error_norm(rms, largest) : std::numeric_limits<double>::infinity();
+}
+
+bool Simulation::may_reject() const {
+  const StepControl& control = stepper_->control();
+  return control.adaptive && dt_ > control.dt_min * (1 + 1e-9);
+}
+
+std::string Simulation::valve_rejection(const riis::ValveState& before) const {
+  // Full FSI: c^n comes before the solve; a step that moved the valve more than twice the
+  // limit is shortened before it costs a solve.
+  const double dc_max = 1.0 / static_cast<double>(prm_.get_int("time/steps per valve motion"));
+  if (!may_reject() || motion_->mode() != riis::ValveMotion::Mode::full_fsi ||
+      std::abs(valve_.c - before.c) <= 2 * dc_max)
+    return "";
+  return fmt::format("the valve moved by {:.3g} (limit 2 / 'time/steps per valve motion')", std::abs(valve_.c - before.c));
+}
+
+std::string Simulation::rejection(const riis::ValveState& before, const solve::LinearSolver::Result& r,
+                                  double error) const {
+  if (!may_reject()) return "";
+  if (!r.converged) return fmt::format("GMRES did not converge ({} after {} iterations)", r.reason, r.iterations);
+  if (!(error <= 1)) return fmt::format("local error {:.3g} x the tolerance", error);
+  if (valve_left_bound(before) && dt_ > prm_.get_real("time/valve event step") * (1 + 1e-9))
+    return "the valve left its bound in this step (longer than 'time/valve event step')";
+  return "";
+}
+
+bool Simulation::valve_left_bound(const riis::ValveState& before) const {
+  // Full FSI (the prescribed motions land on their instants): the valve rested at 0 or 1
+  // and moves off it after the step, in c or (implicit coupling) in c'.
+  if (motion_->mode() != riis::ValveMotion::Mode::full_fsi) return false;
+  constexpr double tol = 1e-6;  // the event detector's (pipeline/valve_events.hpp)
+  const bool closed = before.c <= tol && before.dc_dt <= 0, open = before.c >= 1 - tol && before.dc_dt >= 0;
+  return (closed && (valve_.c > tol || valve_.dc_dt > 0)) || (open && (valve_.c < 1 - tol || valve_.dc_dt < 0));
+}
+
+void Simulation::reject_step(const std::string& why, double error, RunTotals& totals, double cap) {
+  ++totals.rejected_steps;
+  stepper_->rejected(dt_, error, step_order_, cap);
+  log::verbose("step {} (t = {:.6g} s, dt = {:.3g} s) rejected: {}; retried with dt = {:.3g} s", step_ + 1, t_ + dt_,
+             dt_, why, stepper_->proposal());
+}
+
+int Simulation::history_needed() const {
+  const StepControl& control = stepper_->control();
+  return control.adaptive ? control.order : control.order - 1;
+}
+
+void Simulation::accept_history() {
+  // u^{n-1} becomes u^{n-2} of the next step; u^{n-2} its u^{n-3}.
+  const int needed = history_needed();
+  if (needed == 0) return;
+  if (needed == 2) std::swap(x_back_[0], x_back_[1]);
+  PULMO_PETSC(VecCopy(x_prev_, x_back_[0]));
+  back_count_ = std::min(back_count_ + 1, needed);
+}
+
+bool Simulation::finished() const {
+  return stepper_->control().adaptive ? is_last_step(step_, t_) : step_ >= n_steps_;
+}
+
+bool Simulation::is_last_step(long n, double t) const {
+  return stepper_->control().adaptive ? t >= t_end_ - 1e-9 * stepper_->control().dt_min : n == n_steps_;
+}
+
+bool Simulation::output_due(long n, double t_prev, double t, const RunSettings& run) const {
+  // 'output/interval': the first step at or past each t0 + k interval (adaptive steps land
+  // on them); else every K steps.
+  const double interval = prm_.get_real("output/interval");
+  if (interval <= 0) return n % run.every == 0;
+  const auto index = [&](double time) { return std::floor((time - t0_) / interval + 1e-9); };
+  return index(t) > index(t_prev);
 }
 
 nlohmann::json Simulation::summary_json(const RunSettings& run, const RunTotals& totals, double wall) const {
@@ -790,6 +1047,13 @@ nlohmann::json Simulation::summary_json(const RunSettings& run, const RunTotals&
                               {"pc_setup", total.setup * per},
                               {"solve", total.solve * per},
                               {"output", total.output * per}}}};
+  const StepControl& control = stepper_->control();
+  summary["time_stepping"] = {{"scheme", control.order == 2 ? "bdf2" : "bdf1"},
+                              {"adaptive", control.adaptive},
+                              {"rejected_steps", totals.rejected_steps},
+                              {"dt_smallest", totals.dt_smallest},
+                              {"dt_largest", totals.dt_largest},
+                              {"dt_mean", totals.steps_done > 0 ? (t_ - t_start_of_run_) * per : 0.0}};
   if (run.full_fsi) summary["mean_step_s"]["valve_ode"] = totals.valve_ode_s * per;
   if (run.full_fsi) summary["initial_curvature_term"] = initial_curvature_;
   summary["circulation"] = circulation_ ? circulation_->summary() : nlohmann::json{{"coupling", "one-way"}};
@@ -803,10 +1067,16 @@ nlohmann::json Simulation::run() {
   if (!restarted_) write_outputs(0, t_);
   RunTotals totals;
   std::unique_ptr<log::Progress> progress;
-  if (prm_.get_bool("output/progress")) progress = std::make_unique<log::Progress>("time steps", n_steps_ - step_);
-  while (step_ < n_steps_) {
+  // Adaptive runs count simulated microseconds: their number of steps is not known ahead.
+  const bool adaptive = stepper_->control().adaptive;
+  const auto microseconds = [](double s) { return std::lround(s * 1e6); };
+  t_start_of_run_ = t_;
+  if (prm_.get_bool("output/progress"))
+    progress = adaptive ? std::make_unique<log::Progress>("simulated microseconds", microseconds(t_end_ - t_))
+                        : std::make_unique<log::Progress>("time steps", n_steps_ - step_);
+  while (!finished()) {
     run_step(settings, columns, totals);
-    if (progress) progress->step();
+    if (progress) adaptive ? progress->set(microseconds(t_ - t_start_of_run_)) : progress->step();
   }
   if (progress) progress->finish();
   const double wall = MPI_Wtime() - wall_start;

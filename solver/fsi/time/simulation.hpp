@@ -11,6 +11,7 @@
 #pragma once
 #include <petscvec.h>
 
+#include <array>
 #include <map>
 #include <memory>
 #include <string>
@@ -26,6 +27,7 @@
 #include "solver/fsi/io/run_output.hpp"
 #include "solver/fsi/riis/valve_motion.hpp"
 #include "solver/fsi/solve/linear_solver.hpp"
+#include "solver/fsi/time/time_stepper.hpp"
 
 namespace pulmo::fsi::time {
 
@@ -86,6 +88,8 @@ class Simulation {
     StepTimes time;
     long iterations_sum = 0, steps_done = 0, level_set_updates = 0, pc_builds = 0;
     long unconverged_steps = 0;  // accepted at the iteration limit ('fail on no convergence' = false)
+    long rejected_steps = 0;     // adaptive: steps recomputed with a smaller dt
+    double dt_smallest = 0, dt_largest = 0;
     long retried_steps = 0;      // solves repeated with a rebuilt preconditioner
     int last_its = 0, iterations_max = 0;
     double valve_ode_s = 0;  // Full FSI: time in the ODE integrals, summed over the steps
@@ -94,6 +98,37 @@ class Simulation {
     void add(const StepTimes& st, int iterations);
   };
   RunSettings run_settings() const;
+  // Adaptive steps and BDF2 (time_stepper.hpp). The step's dt, t and BDF order, chosen by
+  // run_step; t of the fixed steps is t0 + n dt as it always was.
+  struct StepChoice {
+    TimeStepper::Step step;
+    double t = 0;
+    int order = 1;
+  };
+  StepChoice choose_step(long n, double t_prev) const;
+  // The valve's and the boundary data's cap on the step from t (infinite when none).
+  double step_limit(double t) const;
+  // The instants after t a step must land on: the prescribed valve's, the next output time,
+  // the end time.
+  std::vector<double> landing_targets(double t) const;
+  // Sets coefficients_ and the step's convecting and history velocities for BDF order p.
+  void prepare_bdf(int order);
+  // The error norm of the step just solved (<= 1: accepted; 0: not estimated, too little
+  // history), or infinite where the solution is not finite.
+  double step_error(int order) const;
+  // Why the adaptive step just tried is recomputed ("" if it is accepted): before its solve
+  // (the Full FSI valve moved too far), after it (the solve or the error). Never at dt min.
+  bool may_reject() const;
+  std::string valve_rejection(const riis::ValveState& before) const;
+  std::string rejection(const riis::ValveState& before, const solve::LinearSolver::Result& r, double error) const;
+  bool valve_left_bound(const riis::ValveState& before) const;
+  // Counts the rejection and shrinks the next proposal (to at most `cap`).
+  void reject_step(const std::string& why, double error, RunTotals& totals, double cap);
+  void accept_history();  // x_back_ <- u^{n-1} after an accepted step
+  int history_needed() const;
+  bool finished() const;
+  bool is_last_step(long n, double t) const;
+  bool output_due(long n, double t_prev, double t, const RunSettings& run) const;
   std::vector<std::string> monitor_columns(const RunSettings& run) const;
   void run_step(const RunSettings& run, const std::vector<std::string>& columns, RunTotals& totals);
   // Steps 1-2: c^n from the prescribed law, one RK4 step of the ODE, or (implicit coupling)
@@ -113,7 +148,8 @@ class Simulation {
                          double t_prev, const riis::ValveState& before, RunTotals& totals);
   std::string likely_divergence_cause() const;
   std::map<int, assembly::FluidSystem::BoundaryMeasures> measure_boundaries(RunTotals& totals);
-  void write_step_outputs(const RunSettings& run, long n, double t);
+  void write_step_outputs(const RunSettings& run, long n, double t_prev, double t);
+  std::vector<Vec> history_vectors() const;  // the valid x_back_, for the checkpoint
   void write_monitor_row(const RunSettings& run, const std::vector<std::string>& columns, double t,
                          const std::map<int, assembly::FluidSystem::BoundaryMeasures>& measures,
                          const solve::LinearSolver::Result& r, const StepTimes& st, const riis::ValveIntegrals& integrals);
@@ -147,6 +183,17 @@ class Simulation {
   kernels::FluidCoefficients coefficients_;
   Vec x_ = nullptr, x_prev_ = nullptr;
   Vec x_older_ = nullptr;      // x^(n-1), for the extrapolated initial guess
+  // Adaptive steps, BDF2: u^{n-2} and u^{n-3} before step n (back_count_ of them valid), the
+  // step's convecting and history velocities (BDF2), and what the velocities of step n are.
+  std::unique_ptr<TimeStepper> stepper_;
+  std::array<Vec, 2> x_back_{nullptr, nullptr};
+  int back_count_ = 0;
+  Vec x_convecting_ = nullptr, x_history_ = nullptr;
+  Vec step_convecting_ = nullptr, step_history_ = nullptr;  // x_prev_ and null for BDF1
+  double t_end_ = 0;
+  double dc_dt_before_ = 0;  // c' of the step before the last (the valve limit's c'')
+  double last_error_ = 0;    // the last accepted step's error norm
+  int step_order_ = 1;       // the BDF order of the step being solved
   Vec b1_ = nullptr, x1_ = nullptr;  // implicit coupling: A x1 = b1, the response to c' = 1
   double last_forcing_ = 0, last_fluid_per_velocity_ = 0;  // monitor (implicit coupling)
   int last_x1_iterations_ = 0;
@@ -170,7 +217,7 @@ class Simulation {
   } series_;
   mutable std::vector<ValvePoint> valve_points_;
   mutable long valve_points_version_ = -1;
-  double t0_ = 0, dt_ = 0, t_ = 0, max_velocity_ = 0;
+  double t0_ = 0, dt_ = 0, t_ = 0, max_velocity_ = 0, t_start_of_run_ = 0;
   double initial_curvature_ = 0;  // H0 [1/m], resolved once (auto: from the valve)
   long step_ = 0, n_steps_ = 0, outputs_written_ = 0;
   int upstream_tag_ = -1;
@@ -181,6 +228,7 @@ class Simulation {
     int iterations = 1;  // GMRES iterations of the step that built it
     double opening = 0;
     bool present = true;
+    double mass = 1;  // a0 / dt of the matrix it was built from [1/s]
   } pc_;
 };
 

@@ -53,3 +53,7 @@ endif()
 pulmo_add_test(NAME unit.fsi.outlets SOURCES outlets_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 300)
 # Two-way 3D-0D coupling on that pipe: RC discharge, closed-loop conservation, restart.
 pulmo_add_test(NAME unit.fsi.circulation_coupling SOURCES circulation_coupling_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 600)
+# The time steps' coefficients, error estimate and controller on scalar ODEs (no PETSc).
+pulmo_add_test(NAME unit.fsi.time_stepper SOURCES time_stepper_test.cpp LIBS pulmo_fsi LABELS unit TIMEOUT 60)
+# Adaptive steps and BDF2 in the time loop: landing, accuracy against fine fixed steps, exact restart.
+pulmo_add_test(NAME unit.fsi.time_stepping SOURCES time_stepping_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 300)

@@ -94,6 +94,15 @@ TEST(FsiBadInputs, BcTableNotCoveringTheRun) {
   expect_input_error(c, run(c), "covers [0, 0.001] s but the run needs [0, 0.002] s");
 }
 
+TEST(FsiBadInputs, AdaptiveStepsOutsideTheirBounds) {
+  // The first step must lie in [dt min, dt max]; the two-way coupling takes fixed steps only.
+  auto c = make_case("adaptive-bounds");
+  expect_input_error(c, run(c, "--set time/adaptive=true --set \"time/dt max=5e-4\""),
+                     "time/adaptive needs dt min <= time step <= dt max");
+  expect_input_error(c, run(c, "--set time/adaptive=true --set circulation/coupling=two-way"),
+                     "the two-way coupling ('circulation/coupling' = two-way) advances its 0D model with the fixed");
+}
+
 TEST(FsiBadInputs, BcTableWithNaN) {
   auto c = make_case("nan");
   write_file(c.bc, "t,p_in,p_out\n0,10,0\n1,nan,0\n");

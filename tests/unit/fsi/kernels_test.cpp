@@ -143,14 +143,18 @@ TEST(FsiKernels, OptimisedElementKernelMatchesReference) {
     valve.sigma[q] = 4e6 * (1 + std::sin(q));
     valve.sigma_u_gamma[q] = valve.sigma[q] * Vec3(0.01 * q, -0.02, 0.05);
   }
-  for (int variant = 0; variant < 8; ++variant) {
+  std::array<Vec3, 8> h;  // a BDF2 history velocity, unlike u
+  for (int a = 0; a < 8; ++a) h[a] = Vec3(-0.1 * std::cos(a + 2.0), 0.4 * std::sin(3.0 * a), 0.6 - 0.05 * a);
+  for (int variant = 0; variant < 16; ++variant) {
     FluidCoefficients k;
     k.symmetric_viscous = variant & 1;
     k.supg_pspg = variant & 2;
     const ResistiveData* v = (variant & 4) ? &valve : nullptr;
+    const bool bdf2 = variant & 8;
+    if (bdf2) k.mass_factor = 1.4;  // a0 of a step 2/3 of the one before
     ElementSystem fast, ref;
-    assemble_vms_element(x, u, k, v, fast);
-    assemble_vms_element_reference(x, u, k, v, ref);
+    assemble_vms_element(x, u, k, v, fast, bdf2 ? &h : nullptr);
+    assemble_vms_element_reference(x, u, k, v, ref, bdf2 ? &h : nullptr);
     double scale = 0, rscale = 0;
     for (double e : ref.matrix) scale = std::max(scale, std::abs(e));
     for (double e : ref.rhs) rscale = std::max(rscale, std::abs(e));
@@ -159,6 +163,40 @@ TEST(FsiKernels, OptimisedElementKernelMatchesReference) {
     for (int i = 0; i < element_dofs; ++i)
       ASSERT_NEAR(fast.rhs[i], ref.rhs[i], 1e-12 * rscale) << "variant " << variant << " rhs " << i;
   }
+}
+
+// BDF2 enters the element through a0 and the history velocity only: with a0 = 1 and h = u
+// the system is BDF1's bit for bit; a0 scales the mass term rho a0 / dt (N_a N_b on the
+// velocity diagonal, and its SUPG and PSPG images), h the rhs's rho / dt part.
+TEST(FsiKernels, Bdf2TermsReduceToBdf1AndScaleTheMassTerm) {
+  std::array<Vec3, 8> x = box(2e-3, 1.5e-3, 2.5e-3, Vec3(0.01, -0.02, 0.03));
+  std::array<Vec3, 8> u, zero;
+  for (int a = 0; a < 8; ++a) u[a] = Vec3(0.3 * std::sin(a + 1.0), -0.2 * std::cos(2.0 * a), 0.8 + 0.1 * a);
+  zero.fill(Vec3::Zero());
+  FluidCoefficients k;
+  ElementSystem bdf1, same;
+  assemble_vms_element(x, u, k, nullptr, bdf1);
+  assemble_vms_element(x, u, k, nullptr, same, &u);
+  EXPECT_EQ(bdf1.matrix, same.matrix);
+  EXPECT_EQ(bdf1.rhs, same.rhs);
+  // Without stabilisation, a0 = 1 + s adds s rho / dt M to each velocity block and h = 0
+  // removes the whole rhs (no traction here): the Galerkin mass matrix, exactly.
+  k.supg_pspg = false;
+  ElementSystem base, heavier;
+  assemble_vms_element(x, u, k, nullptr, base, &zero);
+  k.mass_factor = 1.5;
+  assemble_vms_element(x, u, k, nullptr, heavier, &zero);
+  const auto mass = hex_mass_matrix(x);
+  const double scale = 0.5 * k.density / k.dt;
+  for (int a = 0; a < 8; ++a)
+    for (int b = 0; b < 8; ++b)
+      for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) {
+          const int e = (4 * a + i) * element_dofs + 4 * b + j;
+          const double expected = i == j && i < 3 ? scale * mass[8 * a + b] : 0.0;
+          ASSERT_NEAR(heavier.matrix[e] - base.matrix[e], expected, 1e-12 * scale * mass[0]) << a << b << i << j;
+        }
+  for (double r : base.rhs) EXPECT_EQ(r, 0.0);
 }
 
 // The leaflet-velocity part of the rhs (implicit valve coupling): the full

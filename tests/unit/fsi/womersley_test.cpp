@@ -20,7 +20,9 @@
 // make test: alpha = 4, T/40, a 0.6 mm surface edge (about 15 thousand hexahedra), four
 // periods (the slowest transient, R^2 / (nu 2.405^2) = 0.21 s, has decayed to 0.05 % by
 // the last period's start); pass marks 3 % and 3 degrees; the thesis's backflow inlet
-// is shown to lose more than 30 % of the mean flow. PULMO_FSI_LONG (make validate):
+// is shown to lose more than 30 % of the mean flow; BDF2 ('time/scheme') against BDF1 at
+// T/10 on the 1 mm pipe: its time part of the phase error at least 4 times smaller.
+// PULMO_FSI_LONG (make validate):
 // alpha = 4 (T/160) and 10 (T/60) on a 0.5 mm surface edge, on 2 ranks (5 % and 5 degrees
 // at alpha 10), and a
 // time-step study T/20 ... T/160 against T/640 on the coarse mesh for BDF1's first order
@@ -142,18 +144,19 @@ struct Errors {
 
 // Runs `periods` periods at `steps_per_period`; the fit and errors over the last period.
 Errors run_womersley(double edge, double alpha, int steps_per_period, int periods, const std::string& treatment,
-                     int tau_steps_per_period = 0) {
+                     int tau_steps_per_period = 0, const std::string& scheme = "bdf1") {
   const auto& p = pipe(edge);
   const double r = p.effective_radius(), w = omega_for(alpha, r), period = 2 * M_PI / w;
-  const std::string run = p.folder + fmt::format("/run-a{:g}-n{}-{}{}", alpha, steps_per_period, treatment.substr(0, 4),
-                                                 tau_steps_per_period ? fmt::format("-tau{}", tau_steps_per_period) : "");
+  const std::string run = p.folder + fmt::format("/run-a{:g}-n{}-{}{}-{}", alpha, steps_per_period, treatment.substr(0, 4),
+                                                 tau_steps_per_period ? fmt::format("-tau{}", tau_steps_per_period) : "",
+                                                 scheme);
   const double tau_dt = tau_steps_per_period ? period / tau_steps_per_period : 0.0;
   nlohmann::json summary;
   run_pulmo_fsi(p.hex_file,
                 {fmt::format("stabilisation/tau time step={:.17g}", tau_dt), "physics/density=" + std::to_string(rho), "physics/viscosity=" + std::to_string(mu),
                  "physics/viscous term=laplacian", "boundary conditions/wall=wall",
                  fmt::format("boundary conditions/pressure=inlet: {} + {} * sin({:.17g} * t); outlet_1: 0", dp0, dp1, w),
-                 "boundary conditions/inlet treatment=" + treatment, "time/start time=0",
+                 "boundary conditions/inlet treatment=" + treatment, "time/start time=0", "time/scheme=" + scheme,
                  fmt::format("time/time step={:.17g}", period / steps_per_period),
                  fmt::format("time/end time={:.17g}", periods * period), "valve/motion=none",
                  "linear solver/relative tolerance=1e-6", "output/every=100000", "output/checkpoint every=100000"},
@@ -163,9 +166,9 @@ Errors run_womersley(double edge, double alpha, int steps_per_period, int period
   const Womersley exact = analytic(w, r), num = fit(t, q, w, (periods - 1) * period, periods * period);
   Errors e{num.mean / exact.mean - 1, std::abs(num.amplitude) / std::abs(exact.amplitude) - 1,
            std::arg(num.amplitude / exact.amplitude) * 180 / M_PI, num};
-  std::printf("alpha %g, T/%d, %s inlet, %ld hexahedra: mean %.5g vs %.5g m^3/s (%+.2f %%), amplitude %.5g vs %.5g "
+  std::printf("%s, alpha %g, T/%d, %s inlet, %ld hexahedra: mean %.5g vs %.5g m^3/s (%+.2f %%), amplitude %.5g vs %.5g "
               "(%+.2f %%), phase %+.2f degrees; unconverged steps %d\n",
-              alpha, steps_per_period, treatment.c_str(), static_cast<long>(p.mesh.n_cells()), num.mean, exact.mean,
+              scheme.c_str(), alpha, steps_per_period, treatment.c_str(), static_cast<long>(p.mesh.n_cells()), num.mean, exact.mean,
               100 * e.mean, std::abs(num.amplitude), std::abs(exact.amplitude), 100 * e.amplitude, e.phase_deg,
               summary.value("unconverged_steps", -1));
   std::fflush(stdout);
@@ -173,7 +176,8 @@ Errors run_womersley(double edge, double alpha, int steps_per_period, int period
   // from which tests/validation/report.py writes the validation report.
   std::string inlet = treatment;
   std::replace(inlet.begin(), inlet.end(), ' ', '-');
-  const std::string key = fmt::format("alpha{:g}_T{}_{}{}", alpha, steps_per_period, inlet,
+  const std::string key = fmt::format("{}alpha{:g}_T{}_{}{}", scheme == "bdf1" ? "" : scheme + "_", alpha,
+                                      steps_per_period, inlet,
                                       tau_steps_per_period ? fmt::format("_tau{}", tau_steps_per_period) : "");
   ::testing::Test::RecordProperty(key + "_hexahedra", fmt::format("{}", p.mesh.n_cells()));
   ::testing::Test::RecordProperty(key + "_mean_error", fmt::format("{:.6g}", e.mean));
@@ -216,6 +220,34 @@ TEST(Womersley, Alpha4WithinThreePercentAndThreeDegrees) {
   EXPECT_LT(std::abs(e.amplitude), amplitude_tol);
   EXPECT_LT(std::abs(e.phase_deg), phase_tol);
   EXPECT_LT(std::abs(e.mean), full ? 0.03 : small_mean_tol);
+}
+
+TEST(Womersley, Bdf2PhaseErrorAtLeastFourTimesSmallerThanBdf1) {
+  // At T/10 BDF1's lag (about w dt / 2 = 18 degrees) is more than 4 times the mesh's own
+  // phase error (a T/160 BDF2 run); BDF2 at the same T/10, with as many steps, must cut the
+  // time part of the phase error (the difference to the T/160 run) at least 4-fold.
+  // Measured 2026-12-21: mesh +3.03 (T/320: +2.92, T/20: +3.06: 0.1 degree is the floor of
+  // the fit), BDF1 +17.45, BDF2 +4.56 degrees, time parts 14.4 and 1.5 (9.4-fold); against
+  // the analytic solution BDF2's whole error is 3.8 times smaller, the mesh's 3 degrees
+  // being most of it.
+  // tau_M's time scale T/10 in all three, so that the stabilised operator is the same. The
+  // coarse 1 mm pipe, three periods. (The amplitude is no measure here: BDF2's error in
+  // the frequency, w^2 dt^2 / 3, is twice BDF1's and moves the amplitude as much.)
+  const double edge = 0.001;
+  const int steps = 10;
+  const Errors mesh_only = run_womersley(edge, 4, 160, 3, "tangential", steps, "bdf2");
+  const Errors bdf1 = run_womersley(edge, 4, steps, 3, "tangential", steps, "bdf1");
+  const Errors bdf2 = run_womersley(edge, 4, steps, 3, "tangential", steps, "bdf2");
+  const double time1 = bdf1.phase_deg - mesh_only.phase_deg, time2 = bdf2.phase_deg - mesh_only.phase_deg;
+  std::printf("phase error: mesh %+.3f, BDF1 T/%d %+.3f, BDF2 T/%d %+.3f degrees (time parts %+.3f, %+.3f; ratio "
+              "%.1f)\n",
+              mesh_only.phase_deg, steps, bdf1.phase_deg, steps, bdf2.phase_deg, time1, time2, time1 / time2);
+  ::testing::Test::RecordProperty("bdf_phase_mesh_deg", fmt::format("{:.4g}", mesh_only.phase_deg));
+  ::testing::Test::RecordProperty("bdf_phase_bdf1_deg", fmt::format("{:.4g}", bdf1.phase_deg));
+  ::testing::Test::RecordProperty("bdf_phase_bdf2_deg", fmt::format("{:.4g}", bdf2.phase_deg));
+  ASSERT_GT(std::abs(bdf1.phase_deg), 4 * std::abs(mesh_only.phase_deg)) << "T/10 is not a time-error dominated step";
+  EXPECT_LE(std::abs(time2), std::abs(time1) / 4);
+  EXPECT_LT(std::abs(bdf2.phase_deg), std::abs(bdf1.phase_deg) / 3);
 }
 
 TEST(Womersley, TheThesisBackflowInletLosesTheMeanFlow) {

@@ -231,6 +231,22 @@ TEST(Poiseuille, WallShearStressFlowRateAndPressureJump) {
   EXPECT_NEAR(drag, G * c.mesh.spec.length * M_PI * R * R, 0.06 * G * c.mesh.spec.length * M_PI * R * R);
 }
 
+// TAWSS and OSI weight each output by the time around it (trapezoidal rule), so outputs at
+// unequal intervals (adaptive time steps) average correctly. tau_x = t - 0.25 at t = 0,
+// 0.25, 0.3, 1 is piecewise linear with its zero on a sample, where the rule is exact:
+// int |tau| = 0.25^2 / 2 + 0.75^2 / 2 = 0.3125, int tau = 0.25, so TAWSS = 0.3125 and
+// OSI = (1 - 0.25 / 0.3125) / 2 = 0.1 (equal weights would give TAWSS 0.2625).
+TEST(WallShearIndices, UnequalOutputIntervalsWeightByTime) {
+  pulmo::post::WallShearIndices w(1);
+  for (double t : {0.0, 0.25, 0.3, 1.0}) w.add(t, {t - 0.25, 0.0, 0.0});
+  std::vector<double> tawss, osi, rrt, mean;
+  w.result(tawss, osi, rrt, mean);
+  EXPECT_NEAR(tawss[0], 0.3125, 1e-14);
+  EXPECT_NEAR(osi[0], 0.1, 1e-14);
+  EXPECT_NEAR(mean[0], 0.25, 1e-14);
+  EXPECT_NEAR(rrt[0], 1 / 0.25, 1e-12);
+}
+
 TEST(Poiseuille, ElementGradientIsFirstOrderAtTheWall) {
   // The averaged element derivative (VTK's) underestimates the wall gradient by about
   // h/(2R): the reason the quadratic fit is the default.

@@ -48,3 +48,11 @@ pulmo_add_script_test(NAME validation.fsi.inlet_treatments.patient-a.thesis
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/inlet_treatments.sh ${CMAKE_BINARY_DIR} patient-a thesis 0.001
   LABELS validation TIMEOUT 7200)
 set_tests_properties(validation.fsi.inlet_treatments.patient-a.thesis PROPERTIES SKIP_RETURN_CODE 77)
+# Adaptive steps (issue 22): patient-a at thesis resolution, systole with the prescribed and
+# the Full FSI valve, fixed dt = 1e-4 s against adaptive BDF1 and BDF2, and a full beat
+# against fixed 5e-4 s (adaptive_steps.sh; needs make patient CASE=data/cases/patient-a
+# RES=thesis's inputs; about 75 minutes on 2 cores).
+pulmo_add_script_test(NAME validation.fsi.adaptive_steps.patient-a.thesis
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/adaptive_steps.sh ${CMAKE_BINARY_DIR} patient-a thesis
+  LABELS validation TIMEOUT 14400)
+set_tests_properties(validation.fsi.adaptive_steps.patient-a.thesis PROPERTIES SKIP_RETURN_CODE 77)

@@ -1,0 +1,135 @@
+"""Adaptive time steps against fixed steps (adaptive_steps.sh): reads WORK/<run>/ and
+WORK/<run>-post/, compares each adaptive run with its fixed-step reference and writes
+WORK/adaptive-steps.json (json module) and a Markdown table on stdout.
+
+Systole (per valve mode): wall time and steps; the valve events (summary.json, from c(t));
+peak inflow (monitor.csv, max -Q_inlet), peak |u| (monitor.csv u_max), the maximum of the
+transvalvular jump (pulmo-post p_jump_peak at the output times, and monitor.csv dp_in_out
+over every step), the space-time maximum of WSS (pulmo-post wss.csv at the output times).
+Goal: events within 1 ms, peaks within 1 %, wall time at most 1/5 of the fixed run's.
+Beat: TAWSS and OSI (pulmo-post wall/wall-indices.vtp) at every wall point: the largest
+difference, TAWSS relative to its largest value (goal 5 %), OSI absolute (goal 0.02).
+"""
+import csv
+import json
+import os
+import sys
+
+work = sys.argv[1]
+
+
+def monitor(run):
+    with open(os.path.join(work, run, "monitor.csv")) as f:
+        return list(csv.DictReader(f))
+
+
+def column_max(rows, name, sign=1.0):
+    return max(sign * float(r[name]) for r in rows)
+
+
+def figures(run):
+    s = json.load(open(os.path.join(work, run, "summary.json")))
+    post = json.load(open(os.path.join(work, run + "-post", "post.json")))
+    rows = monitor(run)
+    with open(os.path.join(work, run + "-post", "wss.csv")) as f:
+        wss = max(float(r["wss_max"]) for r in csv.DictReader(f))
+    events = {e["kind"]: e for e in s["valve_events"]}
+    return {
+        "wall_time_s": s["wall_time_s"],
+        "steps": s["steps"],
+        "time_stepping": s.get("time_stepping", {}),
+        "unconverged_steps": s["unconverged_steps"],
+        "opening_s": events["opening"]["start"] if "opening" in events else None,
+        "closing_s": events["closing"]["start"] if "closing" in events else None,
+        "peak_inflow_m3_s": column_max(rows, "Q_inlet", -1.0),
+        "peak_u_m_s": column_max(rows, "u_max"),
+        "peak_jump_Pa": post["p_jump_peak"],
+        "peak_jump_every_step_Pa": column_max(rows, "dp_in_out"),
+        "peak_wss_Pa": wss,
+    }
+
+
+def compare(fixed, run):
+    c = {"wall_time_ratio": run["wall_time_s"] / fixed["wall_time_s"], "steps_ratio": run["steps"] / fixed["steps"]}
+    for k in ("opening_s", "closing_s"):
+        if fixed[k] is not None and run[k] is not None:
+            c[k.replace("_s", "_shift_ms")] = 1e3 * (run[k] - fixed[k])
+    for k in ("peak_inflow_m3_s", "peak_u_m_s", "peak_jump_Pa", "peak_jump_every_step_Pa", "peak_wss_Pa"):
+        c[k.rsplit("_", 1)[0] + "_rel"] = run[k] / fixed[k] - 1 if fixed[k] else None
+    shifts = [abs(c[k]) for k in ("opening_shift_ms", "closing_shift_ms") if k in c]
+    peaks = [abs(c[k]) for k in ("peak_inflow_m3_rel", "peak_u_m_rel", "peak_jump_rel", "peak_wss_rel")
+             if c.get(k) is not None]
+    c["goal_met"] = bool(all(s <= 1.0 for s in shifts) and all(p <= 0.01 for p in peaks)
+                         and c["wall_time_ratio"] <= 0.2)
+    return c
+
+
+def wall_indices(run):
+    import vtk  # Debian's python3-vtk9 (/usr/bin/python3)
+    from vtk.util.numpy_support import vtk_to_numpy
+    r = vtk.vtkXMLPolyDataReader()
+    r.SetFileName(os.path.join(work, run + "-post", "wall", "wall-indices.vtp"))
+    r.Update()
+    pd = r.GetOutput().GetPointData()
+    return vtk_to_numpy(pd.GetArray("TAWSS")), vtk_to_numpy(pd.GetArray("OSI"))
+
+
+result = {"systole": {}, "beat": None}
+table = ["| run | steps | wall [s] | wall ratio | opening [s] | closing [s] | peak inflow [mL/s] | peak |u| [m/s] | "
+         "peak jump [Pa] | peak WSS [Pa] | goal |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+fmt_t = lambda v: "-" if v is None else "%.4f" % v
+for valve in ("instantaneous", "full-fsi"):
+    fixed_name = "systole-%s-fixed" % valve
+    if not os.path.exists(os.path.join(work, fixed_name, "summary.json")):
+        continue
+    fixed = figures(fixed_name)
+    entry = {"fixed": fixed}
+    # adaptive-bdf1, adaptive-bdf2 and any variant beside them (adaptive-bdf2-dtmax8e-4, ...)
+    prefix = "systole-%s-adaptive-" % valve
+    for name in sorted(d for d in os.listdir(work) if d.startswith(prefix) and not d.endswith("-post")):
+        if os.path.exists(os.path.join(work, name, "summary.json")):
+            f = figures(name)
+            entry["adaptive_" + name[len(prefix):]] = {"figures": f, "against_fixed": compare(fixed, f)}
+    result["systole"][valve] = entry
+    rows = [("fixed", fixed, None)] + [("adaptive " + k[len("adaptive_"):], v["figures"], v["against_fixed"])
+                                       for k, v in entry.items() if k != "fixed"]
+    for label, f, c in rows:
+        rel = lambda k: "" if c is None or c.get(k) is None else " (%+.2f %%)" % (100 * c[k])
+        table.append("| %s %s | %d | %.0f | %s | %s | %s | %.1f%s | %.3f%s | %.0f%s | %.2f%s | %s |" % (
+            valve, label, f["steps"], f["wall_time_s"], "" if c is None else "%.3f" % c["wall_time_ratio"],
+            fmt_t(f["opening_s"]), fmt_t(f["closing_s"]), 1e6 * f["peak_inflow_m3_s"], rel("peak_inflow_m3_rel"),
+            f["peak_u_m_s"], rel("peak_u_m_rel"), f["peak_jump_Pa"], rel("peak_jump_rel"), f["peak_wss_Pa"],
+            rel("peak_wss_rel"), "" if c is None else ("met" if c["goal_met"] else "missed")))
+
+if os.path.exists(os.path.join(work, "beat-adaptive-bdf2", "summary.json")):
+    import numpy as np
+    tf, of = wall_indices("beat-fixed-5e-4")
+    ta, oa = wall_indices("beat-adaptive-bdf2")
+    sf = json.load(open(os.path.join(work, "beat-fixed-5e-4", "summary.json")))
+    sa = json.load(open(os.path.join(work, "beat-adaptive-bdf2", "summary.json")))
+    beat = {"fixed_wall_time_s": sf["wall_time_s"], "fixed_steps": sf["steps"],
+            "adaptive_wall_time_s": sa["wall_time_s"], "adaptive_steps": sa["steps"],
+            "tawss_max_rel_difference": float(np.max(np.abs(ta - tf)) / np.max(tf)),
+            "tawss_mean_rel_difference": float(np.mean(ta) / np.mean(tf) - 1),
+            "osi_max_abs_difference": float(np.max(np.abs(oa - of))),
+            "osi_mean_abs_difference": float(np.mean(np.abs(oa - of))),
+            "osi_p99_abs_difference": float(np.percentile(np.abs(oa - of), 99)),
+            "osi_fraction_within_0.02": float(np.mean(np.abs(oa - of) <= 0.02)),
+            "wall_points": int(len(of))}
+    beat["goal_met"] = bool(beat["tawss_max_rel_difference"] <= 0.05 and beat["osi_max_abs_difference"] <= 0.02)
+    result["beat"] = beat
+    table += ["", "| full beat | steps | wall [s] | TAWSS max diff | TAWSS mean diff | OSI max diff | OSI 99th percentile "
+                  "| OSI mean diff | points within 0.02 | goal |",
+              "|---|---|---|---|---|---|---|---|---|---|",
+              "| fixed 5e-4 s | %d | %.0f | | | | | | | |" % (sf["steps"], sf["wall_time_s"]),
+              "| adaptive BDF2 | %d | %.0f | %.2f %% | %+.2f %% | %.4f | %.4f | %.4f | %.1f %% of %d | %s |" % (
+                  sa["steps"], sa["wall_time_s"], 100 * beat["tawss_max_rel_difference"],
+                  100 * beat["tawss_mean_rel_difference"], beat["osi_max_abs_difference"],
+                  beat["osi_p99_abs_difference"], beat["osi_mean_abs_difference"],
+                  100 * beat["osi_fraction_within_0.02"], beat["wall_points"], "met" if beat["goal_met"] else "missed")]
+with open(os.path.join(work, "load.txt")) as f:
+    result["load_before"] = f.read().strip()
+result["table"] = table
+with open(os.path.join(work, "adaptive-steps.json"), "w") as f:
+    json.dump(result, f, indent=1)
+print("\n".join(table))
