@@ -99,7 +99,7 @@ TEST(FsiBadInputs, AdaptiveStepsOutsideTheirBounds) {
   auto c = make_case("adaptive-bounds");
   expect_input_error(c, run(c, "--set time/adaptive=true --set \"time/dt max=5e-4\""),
                      "time/adaptive needs dt min <= time step <= dt max");
-  expect_input_error(c, run(c, "--set time/adaptive=true --set circulation/coupling=two-way"),
+  expect_input_error(c, run(c, "--set time/adaptive=true --set \"time/dt max=2e-3\" --set circulation/coupling=two-way"),
                      "the two-way coupling ('circulation/coupling' = two-way) advances its 0D model with the fixed");
 }
 
