@@ -848,10 +848,14 @@ Simulation::StepChoice Simulation::choose_step(long n, double t_prev) const {
   return c;
 }
 
+double Simulation::valve_step_change() const {
+  return 1.0 / static_cast<double>(prm_.get_int("time/steps per valve motion"));
+}
+
 double Simulation::step_limit(double t) const {
   const StepControl& control = stepper_->control();
   double limit = std::numeric_limits<double>::infinity();
-  const double dc_max = 1.0 / static_cast<double>(prm_.get_int("time/steps per valve motion"));
+  const double dc_max = valve_step_change();
   // The valve: |dc| <= 1/N per step, from c' and c'' (Full FSI) or from c(t) itself (table).
   if (motion_->mode() == riis::ValveMotion::Mode::full_fsi) {
     const double speed = std::abs(valve_.dc_dt);
@@ -949,7 +953,7 @@ bool Simulation::may_reject() const {
 std::string Simulation::valve_rejection(const riis::ValveState& before) const {
   // Full FSI: c^n comes before the solve; a step that moved the valve more than twice the
   // limit is shortened before it costs a solve.
-  const double dc_max = 1.0 / static_cast<double>(prm_.get_int("time/steps per valve motion"));
+  const double dc_max = valve_step_change();
   if (!may_reject() || motion_->mode() != riis::ValveMotion::Mode::full_fsi ||
       std::abs(valve_.c - before.c) <= 2 * dc_max)
     return "";

@@ -108,6 +108,8 @@ class Simulation {
   StepChoice choose_step(long n, double t_prev) const;
   // The valve's and the boundary data's cap on the step from t (infinite when none).
   double step_limit(double t) const;
+  // The largest |dc| of an adaptive step: 1 / 'time/steps per valve motion'.
+  double valve_step_change() const;
   // The instants after t a step must land on: the prescribed valve's, the next output time,
   // the end time.
   std::vector<double> landing_targets(double t) const;
