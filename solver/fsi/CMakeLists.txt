@@ -15,7 +15,7 @@ pulmo_add_library(NAME pulmo_fsi
           assembly/fluid_system.cpp
           bc/time_signal.cpp bc/boundary_conditions.cpp bc/circulation_link.cpp
           riis/immersed_surface.cpp riis/valve_motion.cpp riis/valve_band.cpp
-          solve/linear_solver.cpp solve/low_rank_pc.cpp
+          solve/linear_solver.cpp solve/low_rank_pc.cpp solve/pcd_pc.cpp
           time/simulation.cpp time/time_stepper.cpp
           io/checkpoint.cpp io/run_output.cpp
           fsi_parameters.cpp

@@ -8,13 +8,15 @@
 namespace pulmo::fsi::assembly {
 
 FluidSystem::FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs,
-                         bool direct_insertion, std::vector<std::vector<int>> coupled_columns)
+                         bool direct_insertion, std::vector<std::vector<int>> coupled_columns,
+                         bool cache_geometry)
     : mesh_(mesh),
       dofs_(dofs),
       bcs_(bcs),
       coupled_columns_(std::move(coupled_columns)),
       column_resistances_(coupled_columns_.size(), 0.0),
-      direct_insertion_(direct_insertion) {
+      direct_insertion_(direct_insertion),
+      cache_geometry_(cache_geometry) {
   const PetscInt n_local = to_petsc<PetscInt>(dofs_per_node * static_cast<GlobalIndex>(mesh.n_owned));
   PULMO_PETSC(MatCreate(dofs.comm(), &matrix_));
   PULMO_PETSC(MatSetSizes(matrix_, n_local, n_local, PETSC_DETERMINE, PETSC_DETERMINE));
@@ -281,6 +283,14 @@ void FluidSystem::add_cells(const dofs::GhostedArray& prev, const dofs::GhostedA
     PULMO_PETSC(MatSeqAIJGetArray(parts.diagonal, &diagonal));
     if (parts.off_diagonal) PULMO_PETSC(MatSeqAIJGetArray(parts.off_diagonal, &off_diagonal));
   }
+  if (cache_geometry_ && geometry_.empty()) {
+    geometry_.reserve(mesh_.cells.size());
+    std::array<Vec3, 8> x;
+    for (const auto& cell : mesh_.cells) {
+      for (int a = 0; a < 8; ++a) x[a] = mesh_.points[cell[a]];
+      geometry_.push_back(kernels::cell_geometry(x));
+    }
+  }
   kernels::ElementSystem es;
   std::array<Vec3, 8> x, u, h;
   PetscInt idx[8];
@@ -288,13 +298,17 @@ void FluidSystem::add_cells(const dofs::GhostedArray& prev, const dofs::GhostedA
   for (size_t c = 0; c < mesh_.cells.size(); ++c) {
     const auto& cell = mesh_.cells[c];
     for (int a = 0; a < 8; ++a) {
-      x[a] = mesh_.points[cell[a]];
       u[a] = prev.velocity(cell[a]);
       if (history) h[a] = history->velocity(cell[a]);
       idx[a] = cell[a];
     }
-    kernels::assemble_vms_element(x, u, k, band ? band->cell(static_cast<LocalIndex>(c)) : nullptr, es,
-                                  history ? &h : nullptr);
+    const kernels::ResistiveData* valve = band ? band->cell(static_cast<LocalIndex>(c)) : nullptr;
+    if (cache_geometry_) {
+      kernels::assemble_vms_element(geometry_[c], u, k, valve, es, history ? &h : nullptr);
+    } else {
+      for (int a = 0; a < 8; ++a) x[a] = mesh_.points[cell[a]];
+      kernels::assemble_vms_element(x, u, k, valve, es, history ? &h : nullptr);
+    }
     for (int a = 0; a < 8; ++a)
       for (int i = 0; i < 4; ++i) b[4 * cell[a] + i] += es.rhs[4 * a + i];
     if (!direct) {

@@ -4,7 +4,8 @@
 // every step (MAT_KEEP_NONZERO_PATTERN, new nonzeros are an error), and a ghosted
 // right-hand side. Then the boundary conditions: traction and backflow on pressure
 // faces, Dirichlet rows (wall, inlets) replaced by identity rows. Collective.
-// Direct insertion: the pattern never changes, so after the first assembly each
+// The cells' geometry at the Gauss points is computed once and kept ('linear solver/cached
+// cell geometry', 2.2 kB a cell). Direct insertion: the pattern never changes, so after the first assembly each
 // cell's 8 x 8 node blocks get their positions in PETSc's CSR value arrays once, and from
 // then on the element matrices of owned rows are added there directly (rows of ghost nodes
 // still go through MatSetValuesBlockedLocal and PETSc's stash). Same values, same order.
@@ -32,7 +33,8 @@ class FluidSystem {
   // its boundaries, with resistances set per step (set_column_resistances; the two-way
   // circulation coupling's inlet and pressure outlets).
   FluidSystem(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs,
-              bool direct_insertion = true, std::vector<std::vector<int>> coupled_columns = {});
+              bool direct_insertion = true, std::vector<std::vector<int>> coupled_columns = {},
+              bool cache_geometry = true);
   ~FluidSystem();
   FluidSystem(const FluidSystem&) = delete;
   FluidSystem& operator=(const FluidSystem&) = delete;
@@ -90,6 +92,10 @@ class FluidSystem {
   bool columns_changed_ = false;
   std::map<int, double> outlet_pressure_;
   bool direct_insertion_ = true;
+  // Per cell, the kernel's geometry at its Gauss points, computed at the first assembly
+  // and kept (the mesh does not move): a fifth of the kernel's time (fsi-kernel-bench).
+  bool cache_geometry_ = true;
+  std::vector<kernels::CellGeometry> geometry_;
   // Per cell and node pair (a, b), row-major: the offset of the block's first column in
   // its row of the diagonal part (>= 0), of the off-diagonal part (-2 - offset), or -1
   // for a ghost row. Row starts of both parts, local rows.

@@ -109,8 +109,33 @@ void assemble_vms_element_reference(const std::array<Vec3, nodes_per_hex>& x,
   }
 }
 
+CellGeometry cell_geometry(const std::array<Vec3, nodes_per_hex>& x) {
+  const auto& ref = reference_hex();
+  const auto& quad = hex_gauss_2x2x2();
+  Mat38 xs;
+  for (int a = 0; a < 8; ++a) xs.col(a) = x[a];
+  CellGeometry c;
+  Eigen::Map<M8x24> grad(c.grad.data());
+  for (int q = 0; q < 8; ++q) {
+    const Mat3 jac = xs * ref.dn[q].transpose();
+    c.dv[q] = jac.determinant() * quad[q].weight;
+    const Mat3 jinv_t = jac.inverse().transpose();
+    const Mat38 g = jinv_t * ref.dn[q];  // dN_a/dx_i in column a
+    for (int i = 0; i < 3; ++i) grad.block<1, 8>(q, 8 * i) = g.row(i);
+    c.metric[q] = jinv_t * jinv_t.transpose();
+    c.g_g[q] = (jinv_t * Vec3::Ones()).squaredNorm();
+  }
+  return c;
+}
+
 void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
                           const std::array<Vec3, nodes_per_hex>& u_prev,
+                          const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out,
+                          const std::array<Vec3, nodes_per_hex>* history) {
+  assemble_vms_element(cell_geometry(x), u_prev, k, valve, out, history);
+}
+
+void assemble_vms_element(const CellGeometry& geometry, const std::array<Vec3, nodes_per_hex>& u_prev,
                           const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out,
                           const std::array<Vec3, nodes_per_hex>* history) {
   // The same terms as assemble_vms_element_reference (see there for each one's origin),
@@ -120,34 +145,29 @@ void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
   // scattered once into the 32 x 32 matrix.
   const double rho = k.density, mu = k.viscosity, rdt = rho / k.dt, rdt_mass = rdt * k.mass_factor;
   const auto& ref = reference_hex();
-  const auto& quad = hex_gauss_2x2x2();
-  Mat38 xs, us, hs;
+  Mat38 us, hs;
   for (int a = 0; a < 8; ++a) {
-    xs.col(a) = x[a];
     us.col(a) = u_prev[a];
     hs.col(a) = history ? (*history)[a] : u_prev[a];
   }
   const bool active = valve && valve->active;
-  M8x24 grad;        // row q: dN/dx, dN/dy, dN/dz at point q (8 nodes each)
+  const M8x24 grad = Eigen::Map<const M8x24>(geometry.grad.data());  // row q: dN/dx, dN/dy, dN/dz at q
+  const V8 dv = Eigen::Map<const V8>(geometry.dv.data());
   M8 shape, op, test, conv;  // row q: N, operator of r_M on N, N + tau_M conv, rho w.grad N
-  V8 dv, dv_tc, dv_tm;
+  V8 dv_tc, dv_tm;
   Eigen::Matrix<double, 8, 3> known;  // row q: rho/dt h + sigma u_Gamma
   for (int q = 0; q < 8; ++q) {
     const Row8& n = ref.n[q];
-    const Mat3 jac = xs * ref.dn[q].transpose();
-    dv[q] = jac.determinant() * quad[q].weight;
-    const Mat3 jinv_t = jac.inverse().transpose();
-    const Mat38 g = jinv_t * ref.dn[q];  // dN_a/dx_i in column a
     const Vec3 w = us * n.transpose();
     const double sigma = active ? valve->sigma[q] : 0.0;
     double tm = 0, tc = 0;
     if (k.supg_pspg) {
-      tm = tau_m(k, w, jinv_t * jinv_t.transpose(), k.resistive_tau ? sigma : 0.0);
-      tc = 1.0 / (tm * (jinv_t * Vec3::Ones()).squaredNorm());
+      tm = tau_m(k, w, geometry.metric[q], k.resistive_tau ? sigma : 0.0);
+      tc = 1.0 / (tm * geometry.g_g[q]);
     }
-    for (int i = 0; i < 3; ++i) grad.block<1, 8>(q, 8 * i) = g.row(i);
     shape.row(q) = n;
-    conv.row(q) = rho * (w.transpose() * g);
+    // rho w.grad N_a = rho sum_i w_i dN_a/dx_i
+    conv.row(q) = rho * (w[0] * grad.block<1, 8>(q, 0) + w[1] * grad.block<1, 8>(q, 8) + w[2] * grad.block<1, 8>(q, 16));
     op.row(q) = (rdt_mass + sigma) * n + conv.row(q);
     test.row(q) = n + tm * conv.row(q);
     const Vec3 h = history ? Vec3(hs * n.transpose()) : w;
@@ -155,16 +175,22 @@ void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
     dv_tc[q] = dv[q] * tc;
     dv_tm[q] = dv[q] * tm;
   }
+  // lazyProduct: Eigen's coefficient-based product, unrolled and vectorised for these fixed
+  // sizes; the plain operator* sends products this large (rows + columns + depth > 20) to
+  // its general GEMM, whose packing cost more than the arithmetic (perf, thesis pipe).
   const Eigen::Matrix<double, 24, 8> grad_dv = (dv.asDiagonal() * grad).transpose();
   const Eigen::Matrix<double, 24, 8> grad_tm = (dv_tm.asDiagonal() * grad).transpose();
-  const Eigen::Matrix<double, 24, 24> gg = grad_dv * grad;                                 // G_i(a) G_j(b)
-  const Eigen::Matrix<double, 24, 24> tgg = (dv_tc.asDiagonal() * grad).transpose() * grad;  // tau_C weight
-  const Eigen::Matrix<double, 24, 8> g_n = grad_dv * shape;                                 // G_i(a) N(b)
-  const Eigen::Matrix<double, 24, 8> g_op = grad_tm * op;                                   // tau_M G_i(a) op(b)
-  const Eigen::Matrix<double, 8, 24> conv_g = (dv_tm.asDiagonal() * conv).transpose() * grad;  // tau_M conv(a) G_i(b)
+  const Eigen::Matrix<double, 24, 8> grad_tc = (dv_tc.asDiagonal() * grad).transpose();
+  const Eigen::Matrix<double, 24, 24> gg = grad_dv.lazyProduct(grad);    // G_i(a) G_j(b)
+  const Eigen::Matrix<double, 24, 24> tgg = grad_tc.lazyProduct(grad);   // tau_C weight
+  const Eigen::Matrix<double, 24, 8> g_n = grad_dv.lazyProduct(shape);   // G_i(a) N(b)
+  const Eigen::Matrix<double, 24, 8> g_op = grad_tm.lazyProduct(op);     // tau_M G_i(a) op(b)
+  const M8 conv_tm = (dv_tm.asDiagonal() * conv).transpose();
+  const Eigen::Matrix<double, 8, 24> conv_g = conv_tm.lazyProduct(grad);  // tau_M conv(a) G_i(b)
   M8 pp = M8::Zero();
-  for (int i = 0; i < 3; ++i) pp.noalias() += grad_tm.block<8, 8>(8 * i, 0) * grad.block<8, 8>(0, 8 * i);
-  const M8 diagonal = (dv.asDiagonal() * test).transpose() * op +
+  for (int i = 0; i < 3; ++i) pp.noalias() += grad_tm.block<8, 8>(8 * i, 0).lazyProduct(grad.block<8, 8>(0, 8 * i));
+  const M8 test_dv = (dv.asDiagonal() * test).transpose();
+  const M8 diagonal = test_dv.lazyProduct(op) +
                       mu * (gg.block<8, 8>(0, 0) + gg.block<8, 8>(8, 8) + gg.block<8, 8>(16, 16));
   const Eigen::Matrix<double, 8, 3> rhs_u = test.transpose() * (dv.asDiagonal() * known);
   const V8 rhs_p = grad_tm.block<8, 8>(0, 0) * known.col(0) + grad_tm.block<8, 8>(8, 0) * known.col(1) +
@@ -258,6 +284,29 @@ std::array<double, 64> hex_mass_matrix(const std::array<Vec3, nodes_per_hex>& x)
       for (int b = 0; b < 8; ++b) m[8 * a + b] += geo.det_j * qp.weight * geo.n[a] * geo.n[b];
   }
   return m;
+}
+
+PressureElement pressure_element(const std::array<Vec3, nodes_per_hex>& x, const std::array<Vec3, nodes_per_hex>& w,
+                                 const ResistiveData* valve, double mass_coefficient) {
+  PressureElement e{};
+  const auto& quad = hex_gauss_2x2x2();
+  for (int q = 0; q < 8; ++q) {
+    const HexGeometry geo = hex_geometry(x, quad[q].xi);
+    const double dv = geo.det_j * quad[q].weight;
+    Vec3 wq = Vec3::Zero();
+    for (int b = 0; b < 8; ++b) wq += geo.n[b] * w[b];
+    const double sigma = valve && valve->active ? valve->sigma[q] : 0.0;
+    const double kappa = sigma > 0 ? mass_coefficient / (mass_coefficient + sigma) : 1.0;
+    for (int a = 0; a < 8; ++a)
+      for (int b = 0; b < 8; ++b) {
+        const double gg = dv * geo.grad_n[a].dot(geo.grad_n[b]);
+        e.laplacian[8 * a + b] += gg;
+        e.weighted_laplacian[8 * a + b] += kappa * gg;
+        e.mass[8 * a + b] += dv * geo.n[a] * geo.n[b];
+        e.convection[8 * a + b] += 0.5 * dv * (geo.n[a] * wq.dot(geo.grad_n[b]) - geo.n[b] * wq.dot(geo.grad_n[a]));
+      }
+  }
+  return e;
 }
 
 }  // namespace pulmo::fsi::kernels

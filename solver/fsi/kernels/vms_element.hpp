@@ -47,11 +47,29 @@ struct ElementSystem {
   std::array<double, element_dofs> rhs;
 };
 
+// What the kernel needs of a cell's shape at its 8 Gauss points; fixed while the mesh is,
+// so an assembly may compute it once per cell and keep it (2.2 kB a cell).
+// Plain arrays, not Eigen's fixed vectorisable sizes: the kernels are compiled with
+// -march=native (PULMO_NATIVE_KERNELS) and their callers are not, and Eigen aligns such
+// members by the instruction set, so the struct's layout would differ between the two.
+struct CellGeometry {
+  std::array<double, 8 * 24> grad;  // column-major 8 x 24, row q: dN_a/dx, dN_a/dy, dN_a/dz
+  std::array<double, 8> dv;         // det J x weight
+  std::array<Mat3, 8> metric;       // G = J^-T J^-1
+  std::array<double, 8> g_g;        // g.g, g = J^-T (1, 1, 1)
+};
+CellGeometry cell_geometry(const std::array<Vec3, nodes_per_hex>& x);
+
 // x: node coordinates [m]; u_prev: the convecting velocity w at the nodes [m/s] (BDF1:
 // u^{n-1}; BDF2: its extrapolation to t^n); history: the BDF history velocity h (null: h =
 // u_prev, the BDF1 step).
 void assemble_vms_element(const std::array<Vec3, nodes_per_hex>& x,
                           const std::array<Vec3, nodes_per_hex>& u_prev,
+                          const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out,
+                          const std::array<Vec3, nodes_per_hex>* history = nullptr);
+
+// The same, from the cell's geometry computed beforehand (bitwise the same result).
+void assemble_vms_element(const CellGeometry& geometry, const std::array<Vec3, nodes_per_hex>& u_prev,
                           const FluidCoefficients& k, const ResistiveData* valve, ElementSystem& out,
                           const std::array<Vec3, nodes_per_hex>* history = nullptr);
 
@@ -101,5 +119,23 @@ void assemble_neumann_face(const std::array<Vec3, nodes_per_quad>& x,
 
 // Scalar Q1 mass matrix of one hexahedron (tests: it sums to the volume).
 std::array<double, 64> hex_mass_matrix(const std::array<Vec3, nodes_per_hex>& x);
+
+// The pressure-space matrices of one hexahedron for the pressure convection-diffusion
+// (PCD) Schur approximation, 8 x 8 row-major (row: test node a, column: trial node b):
+//   laplacian           int grad N_a . grad N_b,
+//   weighted_laplacian  int kappa grad N_a . grad N_b, kappa = m / (m + sigma), with m the
+//                       mass coefficient rho a0/dt and sigma the valve's (R/eps) delta
+//                       (kappa = 1 away from the valves or with valve = null),
+//   mass                int N_a N_b,
+//   convection          (int N_a (w . grad N_b) - int N_b (w . grad N_a)) / 2, w the
+//                       convecting velocity at the nodes: the skew-symmetric form, equal to
+//                       int N_a (w . grad N_b) for div w = 0 up to the boundary term
+//                       int (w.n) N_a N_b / 2, whose inflow sign made the PCD
+//                       preconditioner diverge (Womersley, T/80: 515 iterations by step 45).
+struct PressureElement {
+  std::array<double, 64> laplacian, weighted_laplacian, mass, convection;
+};
+PressureElement pressure_element(const std::array<Vec3, nodes_per_hex>& x, const std::array<Vec3, nodes_per_hex>& w,
+                                 const ResistiveData* valve, double mass_coefficient);
 
 }  // namespace pulmo::fsi::kernels

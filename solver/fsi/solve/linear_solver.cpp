@@ -16,6 +16,10 @@ void declare_parameters(Parameters& prm) {
             0.5)
       .real("linear solver/absolute tolerance", 1e-50, "", "GMRES absolute residual tolerance", 0.0)
       .integer("linear solver/gmres restart", 200, "GMRES restart length", 1, 10000)
+      .selection("linear solver/schur complement", "selfp", {"selfp", "pcd", "lsc"},
+                 "approximation of the Schur complement in the SIMPLE preconditioner: selfp (Sigma22 + B diag(F)^-1 "
+                 "B^T under BoomerAMG, the thesis's), pcd (pressure convection-diffusion M_p^-1 F_p A_p^-1, "
+                 "solve/pcd_pc.hpp) or lsc (PETSc's least-squares commutator); make bench compares them")
       .selection("linear solver/schur factorisation", "full", {"full", "lower", "upper", "diag"},
                  "PCFIELDSPLIT Schur factorisation of the SIMPLE preconditioner")
       .text("linear solver/petsc options", "",
@@ -56,6 +60,10 @@ void declare_parameters(Parameters& prm) {
       .boolean("linear solver/direct matrix insertion", true,
                "add element matrices straight into PETSc's CSR arrays at positions found once (the pattern is "
                "fixed); false: MatSetValuesBlockedLocal for every cell (same values, slower)")
+      .boolean("linear solver/cached cell geometry", true,
+               "compute each cell's Jacobians and shape-function gradients at its Gauss points once and keep them "
+               "(2.2 kB a cell; the element kernel takes a fifth less time); false: recompute them at every "
+               "assembly (the same matrix bit for bit)")
       .boolean("linear solver/outlet correction", true,
                "with resistance or RCR outlets, correct the SIMPLE preconditioner for their low-rank term by "
                "Woodbury's identity (solve/low_rank_pc.hpp); false: GMRES meets that term unpreconditioned")
@@ -114,22 +122,63 @@ void insert_petsc_options(const Parameters& prm, const std::string& command_line
   insert_unless_set("-pc_type", "fieldsplit");
   insert_unless_set("-pc_fieldsplit_type", "schur");
   insert_unless_set("-pc_fieldsplit_schur_fact_type", prm.get_text("linear solver/schur factorisation"));
-  insert_unless_set("-pc_fieldsplit_schur_precondition", "selfp");
   insert_unless_set("-fieldsplit_0_ksp_type", "preonly");
   insert_unless_set("-fieldsplit_0_pc_type", "jacobi");
   insert_unless_set("-fieldsplit_1_ksp_type", "preonly");
-  insert_unless_set("-fieldsplit_1_pc_type", "hypre");
-  insert_unless_set("-fieldsplit_1_pc_hypre_type", "boomeramg");
-  for (const auto& [name, value] : parse_options(prm.get_text("linear solver/amg options")))
-    insert_unless_set(name, value);
+  // The AMG options name the selfp block's prefix; PCD's Laplacian and LSC's inner solve
+  // take the same ones under their own prefix.
+  const auto amg_options = [&](const std::string& prefix) {
+    for (auto [name, value] : parse_options(prm.get_text("linear solver/amg options"))) {
+      if (name.rfind("-fieldsplit_1_", 0) == 0) name = "-" + prefix + name.substr(14);
+      insert_unless_set(name, value);
+    }
+  };
+  const std::string schur = prm.get_text("linear solver/schur complement");
+  if (schur == "pcd") {
+    // A11 is only the Schur KSP's nominal preconditioning matrix: the shell ignores it,
+    // and selfp's product B diag(F)^-1 B^T is not formed.
+    insert_unless_set("-pc_fieldsplit_schur_precondition", "a11");
+    insert_unless_set("-fieldsplit_1_pc_type", "none");  // replaced by the shell after the first set-up
+    amg_options("pcd_laplacian_");
+  } else if (schur == "lsc") {
+    insert_unless_set("-pc_fieldsplit_schur_precondition", "self");
+    insert_unless_set("-fieldsplit_1_pc_type", "lsc");
+    insert_unless_set("-fieldsplit_1_lsc_pc_type", "hypre");
+    amg_options("fieldsplit_1_lsc_");
+  } else {
+    insert_unless_set("-pc_fieldsplit_schur_precondition", "selfp");
+    insert_unless_set("-fieldsplit_1_pc_type", "hypre");
+    insert_unless_set("-fieldsplit_1_pc_hypre_type", "boomeramg");
+    amg_options("fieldsplit_1_");
+  }
 }
 
-LinearSolver::LinearSolver(const dofs::DofMap& dofs, const Parameters& prm)
+LinearSolver::LinearSolver(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs,
+                           const Parameters& prm)
     : outlet_correction_(prm.get_bool("linear solver/outlet correction")),
       outlet_models_(!prm.get_text("boundary conditions/resistance").empty() ||
                      !prm.get_text("boundary conditions/rcr").empty()) {
   PULMO_PETSC(KSPCreate(dofs.comm(), &ksp_));
   dofs.field_index_sets(velocity_, pressure_);
+  if (prm.get_text("linear solver/schur complement") == "pcd")
+    pcd_ = std::make_unique<PressureConvectionDiffusion>(mesh, dofs, bcs);
+}
+
+void LinearSolver::set_step_state(Vec convecting, const kernels::FluidCoefficients& k, const riis::ValveBand* band) {
+  if (pcd_) pcd_->set_state(convecting, k, band);
+}
+
+void LinearSolver::install_pressure_convection_diffusion(PC fieldsplit) {
+  // The fieldsplit's sub-KSPs exist after its set-up: [A00's inside S, S's own].
+  PetscInt n = 0;
+  KSP* sub = nullptr;
+  PULMO_PETSC(PCFieldSplitGetSubKSP(fieldsplit, &n, &sub));
+  PC schur = nullptr;
+  PULMO_PETSC(KSPGetPC(sub[n - 1], &schur));
+  PULMO_PETSC(PetscFree(sub));
+  PetscBool shell = PETSC_FALSE;
+  PULMO_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(schur), PCSHELL, &shell));
+  if (!shell) pcd_->install(schur);
 }
 
 LinearSolver::~LinearSolver() {
@@ -159,7 +208,11 @@ LinearSolver::Result LinearSolver::solve(Mat op, Mat pmat, Vec b, Vec x, bool re
     if (fieldsplit) {
       PULMO_PETSC(PCFieldSplitSetIS(pc, "0", velocity_));
       PULMO_PETSC(PCFieldSplitSetIS(pc, "1", pressure_));
+      fieldsplit_ = pc;
     }
+    require_input(!pcd_ || fieldsplit_,
+                  "parameter 'linear solver/schur complement' = pcd needs the fieldsplit preconditioner, but "
+                  "-pc_type is not fieldsplit");
     // Resistance or RCR outlets: their low-rank term gets Woodbury's correction.
     PetscBool low_rank = PETSC_FALSE;
     PULMO_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(op), MATLRC, &low_rank));
@@ -181,6 +234,7 @@ LinearSolver::Result LinearSolver::solve(Mat op, Mat pmat, Vec b, Vec x, bool re
     configured_ = true;
   }
   PULMO_PETSC(KSPSetUp(ksp_));
+  if (pcd_ && rebuild) install_pressure_convection_diffusion(fieldsplit_);
   double t1 = MPI_Wtime();
   PetscReal rtol = 0, abstol = 0, dtol = 0;
   PetscInt max_its = 0;

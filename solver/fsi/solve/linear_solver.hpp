@@ -4,15 +4,19 @@
 // factorisation (full by default; lower/upper selectable) whose velocity block is
 // D = diag(F) (fieldsplit_0: preonly + jacobi) and whose Schur complement is approximated
 // by selfp, Sigma22 + B D^-1 B^T, solved by one hypre BoomerAMG cycle (fieldsplit_1).
+// 'linear solver/schur complement' = pcd replaces selfp by the pressure convection-diffusion
+// approximation (solve/pcd_pc.hpp), lsc by PETSc's least-squares commutator (PCLSC).
 // Precedence of options: these defaults < the parameter file's 'linear solver/petsc
 // options' < the command line (options after the stage's own, e.g. -ksp_monitor).
 #pragma once
 #include <petscksp.h>
 
+#include <memory>
 #include <string>
 
 #include "pipeline/params.hpp"
 #include "solver/fsi/dofs/dof_map.hpp"
+#include "solver/fsi/solve/pcd_pc.hpp"
 
 namespace pulmo::fsi::solve {
 
@@ -24,7 +28,8 @@ void insert_petsc_options(const Parameters& prm, const std::string& command_line
 
 class LinearSolver {
  public:
-  LinearSolver(const dofs::DofMap& dofs, const Parameters& prm);
+  LinearSolver(const mesh::LocalMesh& mesh, const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs,
+               const Parameters& prm);
   ~LinearSolver();
   LinearSolver(const LinearSolver&) = delete;
   LinearSolver& operator=(const LinearSolver&) = delete;
@@ -41,9 +46,15 @@ class LinearSolver {
   // first call always builds it). relative_tolerance > 0 replaces the configured one for
   // this solve only.
   Result solve(Mat op, Mat pmat, Vec b, Vec x, bool rebuild_preconditioner = true, double relative_tolerance = 0);
+  // The step's state that a PCD Schur approximation is built from when the preconditioner
+  // is rebuilt (see PressureConvectionDiffusion::set_state); nothing for selfp and lsc.
+  void set_step_state(Vec convecting, const kernels::FluidCoefficients& k, const riis::ValveBand* band);
 
  private:
+  void install_pressure_convection_diffusion(PC fieldsplit);
   KSP ksp_ = nullptr;
+  PC fieldsplit_ = nullptr;  // held by ksp_ (inside the Woodbury shell when there is one)
+  std::unique_ptr<PressureConvectionDiffusion> pcd_;
   IS velocity_ = nullptr, pressure_ = nullptr;
   bool configured_ = false;
   bool outlet_correction_ = true;  // Woodbury's correction for a MATLRC operator

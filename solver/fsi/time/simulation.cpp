@@ -155,8 +155,9 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   check_valves();
   system_ = std::make_unique<assembly::FluidSystem>(
       local_, *dofs_, *bcs_, prm.get_bool("linear solver/direct matrix insertion"),
-      circulation_ ? circulation_->columns() : std::vector<std::vector<int>>{});
-  solver_ = std::make_unique<solve::LinearSolver>(*dofs_, prm);
+      circulation_ ? circulation_->columns() : std::vector<std::vector<int>>{},
+      prm.get_bool("linear solver/cached cell geometry"));
+  solver_ = std::make_unique<solve::LinearSolver>(local_, *dofs_, *bcs_, prm);
   output_ = std::make_unique<io::RunOutput>(comm, in.output_folder, local_);
   start_valve_series(in.restart_folder);
 }
@@ -389,8 +390,14 @@ riis::ValveIntegrals Simulation::valve_integrals(Vec state) const {
   return in;
 }
 
-solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previous, riis::ValveIntegrals& integrals,
-                                                              double& assembly_s) {
+bool Simulation::valve_second_order(const riis::ValveState& before) const {
+  // Not from rest or from a bound (c'^{n-1} = 0): the stop at a bound is no smooth motion
+  // that c'^{n-2} could extrapolate, and the first motion after it starts as BDF1 does.
+  return step_order_ == 2 && before.dc_dt != 0 && !stepper_->history().empty();
+}
+
+solve::LinearSolver::Result Simulation::couple_valve_velocity(const riis::ValveState& before,
+                                                              riis::ValveIntegrals& integrals, double& assembly_s) {
   // valve_dynamics.hpp (implicit-velocity coupling): x_ holds x0, the step's solution with
   // c' = 0 on the surface at c^n. While the valve moves, x1 (A x1 = b1, the response to
   // c' = 1) is solved from the last x1 to 'valve/velocity solve tolerance' (1e-2: a third of
@@ -402,7 +409,13 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previ
   f.mass = integrals.mass;
   solve::LinearSolver::Result r1;
   r1.converged = true;
-  const double drive = valve::implicit_valve_drive(dc_dt_previous, dt_, f);
+  double history = before.dc_dt, a0 = 1;  // BDF1
+  if (valve_second_order(before)) {
+    const BdfCoefficients a = bdf_coefficients(2, dt_, stepper_->history().back());
+    history = -(a.a1 * before.dc_dt + a.a2 * dc_dt_before_);
+    a0 = a.a0;
+  }
+  const double drive = valve::implicit_valve_drive(history, dt_, f);
   const bool eta = band_->parameters().velocity_fraction > 0 && motion_->leaflet_velocity_scale() > 0;
   if (eta && !valve::implicit_valve_stays_at_bound(valve_.c, drive)) {
     const double t0 = MPI_Wtime();
@@ -412,7 +425,7 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(double dc_dt_previ
     system_->zero_dirichlet_rows(x1_);  // a loose solve need not leave them at b1's 0
     f.fluid_per_velocity = valve_integrals(x1_).fluid;
   }
-  valve_.dc_dt = valve::implicit_valve_velocity(valve_.c, dc_dt_previous, dt_, motion_->valve_damping(), f);
+  valve_.dc_dt = valve::implicit_valve_velocity(valve_.c, history, dt_, motion_->valve_damping(), f, a0);
   if (valve_.dc_dt != 0 && eta) {
     PULMO_PETSC(VecAXPY(x_, valve_.dc_dt, x1_));
     band_->update(motion_->geometric_opening(valve_.c), motion_->surface_present(valve_.c), valve_.dc_dt);
@@ -564,9 +577,12 @@ std::vector<std::string> Simulation::monitor_columns(const RunSettings& run) con
 void Simulation::advance_valve(const RunSettings& run, const riis::ValveState& before, double t_prev,
                                riis::ValveIntegrals& integrals, RunTotals& totals) {
   if (run.implicit) {
-    // c^n from c'^{n-1}; c'^n with the fluid solve of step n (couple_valve_velocity).
+    // c^n from c'^{n-1} (and c'' with BDF2); c'^n with the fluid solve of step n
+    // (couple_valve_velocity).
     valve_.c_previous = before.c;
-    valve_.c = valve::implicit_valve_position({before.c, before.dc_dt}, dt_);
+    const double acceleration =
+        valve_second_order(before) ? (before.dc_dt - dc_dt_before_) / stepper_->history().back() : 0.0;
+    valve_.c = valve::implicit_valve_position({before.c, before.dc_dt}, dt_, acceleration);
     valve_.dc_dt = 0;
     return;
   }
@@ -593,7 +609,9 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
     system_->set_column_resistances(terms.resistance);
   }
   system_->set_outlet_pressures(sources);
-  system_->assemble(t, step_convecting_, coefficients_, band_->empty() ? nullptr : band_.get(), x_, step_history_);
+  const riis::ValveBand* band = band_->empty() ? nullptr : band_.get();
+  system_->assemble(t, step_convecting_, coefficients_, band, x_, step_history_);
+  solver_->set_step_state(step_convecting_, coefficients_, band);
   st.assembly = MPI_Wtime() - t1;
   auto r = solver_->solve(system_->op(), system_->matrix(), system_->rhs(), x_, preconditioner_due(n, totals.last_its));
   st.setup = r.setup_s;
@@ -601,7 +619,7 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
   if (!r.converged) r = retry_solve(n, t, r, st, totals);
   if (run.implicit && accepted(run, r)) {
     const double t_ode = MPI_Wtime(), assembly_before = st.assembly;
-    const auto r1 = couple_valve_velocity(before.dc_dt, integrals, st.assembly);
+    const auto r1 = couple_valve_velocity(before, integrals, st.assembly);
     last_x1_iterations_ = r1.iterations;
     totals.valve_ode_s += MPI_Wtime() - t_ode - r1.solve_s - r1.setup_s - (st.assembly - assembly_before);
     st.solve += r1.solve_s + r1.setup_s;

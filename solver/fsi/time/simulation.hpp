@@ -73,8 +73,11 @@ class Simulation {
   // Implicit coupling, after x_ = x0 was solved with c' = 0 on the surface at c^n: c'^n,
   // and x1 (solved only while the valve moves) added as x_ += c'^n x1. Returns x1's solve
   // (iterations 0 when skipped); `integrals` gets F0 + c'^n F1, E and M.
-  solve::LinearSolver::Result couple_valve_velocity(double dc_dt_previous, riis::ValveIntegrals& integrals,
+  solve::LinearSolver::Result couple_valve_velocity(const riis::ValveState& before, riis::ValveIntegrals& integrals,
                                                     double& assembly_s);
+  // Whether the implicit valve step from `before` is BDF2's (valve_dynamics.hpp): a BDF2
+  // step of the fluid, the valve in motion.
+  bool valve_second_order(const riis::ValveState& before) const;
   // The steps of run(), in order (thesis Algorithm 1).
   struct RunSettings {
     long every = 1, checkpoint_every = 1;

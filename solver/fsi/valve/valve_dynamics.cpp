@@ -67,25 +67,25 @@ ValveState advance_valve_rk4(const ValveState& state, double t, double dt,
   return next;
 }
 
-double implicit_valve_position(const ValveState& previous, double dt) {
-  return std::clamp(previous.c + dt * previous.dc_dt, 0.0, 1.0);
+double implicit_valve_position(const ValveState& previous, double dt, double acceleration) {
+  return std::clamp(previous.c + dt * previous.dc_dt + 0.5 * dt * dt * acceleration, 0.0, 1.0);
 }
 
-double implicit_valve_drive(double dc_dt_previous, double dt, const ImplicitValveForces& f) {
-  return f.mass * dc_dt_previous / dt + f.fluid_static - f.elastic;
+double implicit_valve_drive(double history_velocity, double dt, const ImplicitValveForces& f) {
+  return f.mass * history_velocity / dt + f.fluid_static - f.elastic;
 }
 
 bool implicit_valve_stays_at_bound(double c, double drive) { return (c <= 0 && drive <= 0) || (c >= 1 && drive >= 0); }
 
-double implicit_valve_velocity(double c, double dc_dt_previous, double dt, double valve_damping,
-                               const ImplicitValveForces& f) {
+double implicit_valve_velocity(double c, double history_velocity, double dt, double valve_damping,
+                               const ImplicitValveForces& f, double mass_factor) {
   if (!(dt > 0)) throw InternalError(fmt::format("implicit_valve_velocity: time step {} is not positive", dt));
-  const double drive = implicit_valve_drive(dc_dt_previous, dt, f);
+  const double drive = implicit_valve_drive(history_velocity, dt, f);
   if (implicit_valve_stays_at_bound(c, drive)) return 0.0;
-  const double resistance = f.mass / dt + valve_damping * f.mass - f.fluid_per_velocity;
+  const double resistance = mass_factor * f.mass / dt + valve_damping * f.mass - f.fluid_per_velocity;
   if (!(resistance > 0) || !std::isfinite(drive))
     throw NumericalError(fmt::format(
-        "valve ODE (implicit coupling): M/dt + beta M - dF/dc' = {:.4g} N s is not positive (M = {:.4g} kg m, "
+        "valve ODE (implicit coupling): a0 M/dt + beta M - dF/dc' = {:.4g} N s is not positive (M = {:.4g} kg m, "
         "dF/dc' = {:.4g} N s, drive {:.4g} N): the fluid would feed the leaflets' motion",
         resistance, f.mass, f.fluid_per_velocity, drive));
   const double v = drive / resistance;

@@ -69,10 +69,16 @@ void check_damping_step(double valve_damping, double dt);
 //   M (c'^n - c'^{n-1}) / dt + beta M c'^n = F0 + F1 c'^n - gamma E      (at c^n),
 // solved exactly for c'^n, then the contact rule at a bound. F1 < 0 (a resisting fluid)
 // keeps it stable for any M > 0, including the quasi-static limit M -> 0.
+// The second-order step of time/scheme = bdf2 (the fluid's variable-step BDF2): the
+// position by Taylor to c'' (Adams-Bashforth 2 at equal steps),
+//   c^n = clamp(c^{n-1} + dt c'^{n-1} + dt^2 c''/2),  c'' = (c'^{n-1} - c'^{n-2}) / dt_{n-1},
+// and the velocity by BDF2, M (a0 c'^n - h) / dt with h = -(a1 c'^{n-1} + a2 c'^{n-2}) the
+// history velocity (BDF1: a0 = 1, h = c'^{n-1}).
 // ---------------------------------------------------------------------------------------
 
-// c^n of the implicit-velocity step: c^{n-1} + dt c'^{n-1}, clamped to [0, 1].
-double implicit_valve_position(const ValveState& previous, double dt);
+// c^n of the implicit-velocity step: c^{n-1} + dt c'^{n-1} + dt^2 acceleration / 2,
+// clamped to [0, 1] (acceleration 0: the BDF1 step).
+double implicit_valve_position(const ValveState& previous, double dt, double acceleration = 0);
 
 struct ImplicitValveForces {
   double fluid_static = 0;        // F0: fluid force of the step's solution with c' = 0 [N]
@@ -81,15 +87,17 @@ struct ImplicitValveForces {
   double mass = 0;                // M at c^n [kg m]
 };
 
-// The right-hand side M c'^{n-1} / dt + F0 - gamma E [N]: at a bound (c = 0 or 1) the
-// valve stays put when it points outwards, whatever F1 (the solver then skips x1).
-double implicit_valve_drive(double dc_dt_previous, double dt, const ImplicitValveForces& f);
+// The right-hand side M h / dt + F0 - gamma E [N], h the history velocity (BDF1: c'^{n-1}):
+// at a bound (c = 0 or 1) the valve stays put when it points outwards, whatever F1 (the
+// solver then skips x1).
+double implicit_valve_drive(double history_velocity, double dt, const ImplicitValveForces& f);
 bool implicit_valve_stays_at_bound(double c, double drive);
 
-// c'^n [1/s] at position c (contact rule applied). A NumericalError when the
-// denominator M/dt + beta M - F1 is not positive (the fluid would feed the motion).
-double implicit_valve_velocity(double c, double dc_dt_previous, double dt, double valve_damping,
-                               const ImplicitValveForces& f);
+// c'^n [1/s] at position c (contact rule applied), mass_factor the BDF a0 (BDF1: 1). A
+// NumericalError when the denominator a0 M/dt + beta M - F1 is not positive (the fluid
+// would feed the motion).
+double implicit_valve_velocity(double c, double history_velocity, double dt, double valve_damping,
+                               const ImplicitValveForces& f, double mass_factor = 1);
 
 // ---------------------------------------------------------------------------------------
 // The integrals of eq. 2.9 over the quadrature points of the band

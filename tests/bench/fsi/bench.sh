@@ -110,6 +110,37 @@ run ablation direct thesis 2 short "+ direct CSR insertion" --set "$off_x0"
 run ablation extrapolate thesis 2 short "+ extrapolated initial guess (= after, all defaults)"
 runs+="]"
 echo "$runs" > "$work/runs.json"
+# Schur approximations (issue 22): selfp (the default, thesis-np2 above), PCD and LSC on the
+# thesis pipe, and all three on the patient-a demo's valve opening (dt = 4 ms, 0.15-0.25 s)
+# where make demo has made its inputs. A run that stops is recorded, not fatal.
+solver_runs="["
+run_solver() {  # run_solver NAME CASE SCHUR [pulmo-fsi options...]
+  local name=$1 case=$2 schur=$3 status=ok
+  shift 3
+  rm -rf "$work/$name"
+  mpirun --oversubscribe -np 2 "$build/bin/pulmo-fsi" -o "$work/$name" -q \
+    --set "linear solver/schur complement=$schur" "$@" > "$work/log-$name.txt" 2>&1 || status=stopped
+  [ "$solver_runs" = "[" ] || solver_runs+=","
+  solver_runs+="{\"name\": \"$name\", \"case\": \"$case\", \"schur\": \"$schur\", \"status\": \"$status\"}"
+  echo "bench fsi: $name $status" >&2
+}
+for schur in selfp pcd lsc; do
+  run_solver "solver-pipe-$schur" "thesis pipe, dt 1e-4 s, $steps steps" "$schur" --mesh "$work/thesis.vtu" --prm "$work/none.prm"
+done
+demo=$(cd "$here/../../.." && pwd)/runs/patient-a/demo
+if [ -f "$demo/hex.vtu" ] && [ -f "$demo/valve.vtp" ] && [ -f "$demo/circulation/bc.csv" ]; then
+  for schur in selfp pcd lsc; do
+    run_solver "solver-demo-$schur" "patient-a demo, dt 4 ms, 0.15-0.25 s (valve opening)" "$schur" \
+      --mesh "$demo/hex.vtu" --valve "$demo/valve.vtp" --bc "$demo/circulation/bc.csv" \
+      --prm "$here/../../../data/defaults/fsi.demo.prm" \
+      --set "boundary conditions/pressure=inlet: p_in; outlet_1: p_out; outlet_2: p_out" \
+      --set "time/end time=0.25" --set "output/every=100000" --set "output/checkpoint every=100000"
+  done
+else
+  echo "bench fsi: no patient-a demo inputs in $demo (make demo makes them); the demo's solver rows are left out" >&2
+fi
+solver_runs+="]"
+echo "$solver_runs" > "$work/solver-runs.json"
 # Matrix sizes of the Krylov solve (one step, thesis mesh, 2 ranks) for the byte model.
 prm one 1 none
 mpirun --oversubscribe -np 2 "$build/bin/pulmo-fsi" --mesh "$work/thesis.vtu" --prm "$work/one.prm" -o "$work/ksp-view" \

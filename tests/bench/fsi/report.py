@@ -202,6 +202,8 @@ if t:
     p("| target | measured | met |")
     p("|---|---|---|")
     rows = [("<= 1 s/step", "%.3f s" % m["step_s"], m["step_s"] <= 1.0),
+            ("<= 0.35 s/step (issue 22)", "%.3f s (assembly %.0f %% of it, solve at %.0f %% of STREAM)" % (
+                m["step_s"], 100 * m["assembly_s"] / m["step_s"], 100 * bw["solve_fraction"]), m["step_s"] <= 0.35),
             ("<= 0.5 s/step (stretch 0.3)", "%.3f s" % m["step_s"], m["step_s"] <= 0.5),
             ("parallel efficiency >= 75 %", "%.0f %%" % (100 * eff.get("thesis", 0)), eff.get("thesis", 0) >= 0.75),
             ("level set <= 5 % of a step (valve moving every step)",
@@ -241,6 +243,40 @@ if t and t1 and core_gain:
         p(head + "The cores do not limit it while measuring: what is lost lies in the parts of assembly besides the "
           "kernel (ghost rows sent through PETSc's stash at MatAssemblyEnd, boundary terms) and in the solve's "
           "halo exchanges and reductions.")
+    p("")
+solver_runs_file = os.path.join(work, "solver-runs.json")
+if os.path.exists(solver_runs_file):
+    p("Schur complement approximations in the SIMPLE preconditioner ('linear solver/schur complement'), 2 ranks, "
+      "back to back; medians over the steps after the first, means over all steps (preconditioner builds "
+      "included); a run that stopped shows its stage message:")
+    p("")
+    p("| case | Schur approximation | result | s/step (median) | mean | PC set-up (mean) | solve (median) | "
+      "GMRES its (mean) | max |")
+    p("|---|---|---|---|---|---|---|---|---|")
+    res["schur_approximations"] = []
+    for r in json.load(open(solver_runs_file)):
+        folder = os.path.join(work, r["name"])
+        monitor = os.path.join(folder, "monitor.csv")
+        rows = list(csv.DictReader(open(monitor))) if os.path.exists(monitor) else []
+        entry = {"case": r["case"], "schur": r["schur"], "status": r["status"], "steps": len(rows)}
+        if r["status"] == "ok" and rows:
+            steady = rows[1:] if len(rows) > 1 else rows
+            its = [float(x["krylov_its"]) for x in rows]
+            entry.update({"median_step_s": statistics.median(float(x["step_s"]) for x in steady),
+                          "mean_step_s": statistics.mean(float(x["step_s"]) for x in rows),
+                          "mean_pc_setup_s": statistics.mean(float(x["pc_setup_s"]) for x in rows),
+                          "median_solve_s": statistics.median(float(x["solve_s"]) for x in steady),
+                          "mean_its": statistics.mean(its), "max_its": max(its)})
+            p("| %s | %s | %d steps | %.3f | %.3f | %.3f | %.3f | %.1f | %.0f |" % (
+                r["case"], r["schur"], len(rows), entry["median_step_s"], entry["mean_step_s"],
+                entry["mean_pc_setup_s"], entry["median_solve_s"], entry["mean_its"], entry["max_its"]))
+        else:
+            log = open(os.path.join(work, "log-%s.txt" % r["name"])).read()
+            m = re.search(r"pulmo-fsi: (numerical failure[^\n]*?iterations[^\n]*?\))", log)
+            entry["message"] = m.group(1) if m else "stopped (see log-%s.txt)" % r["name"]
+            p("| %s | %s | stopped after %d steps: %s | | | | | | |" % (r["case"], r["schur"], len(rows),
+                                                                      entry["message"]))
+        res["schur_approximations"].append(entry)
     p("")
 p("Peak RSS: the largest rank's maximum resident set (GNU time over mpirun); the total is at most ranks x that.")
 json.dump(res, open(os.path.join(work, "bench.json"), "w"), indent=1)

@@ -410,6 +410,58 @@ TEST(ValveImplicit, ConstantForcesMatchAnalyticWithOrderOne) {
   }
 }
 
+namespace {
+// The same with the BDF2 step of time/scheme = bdf2 at equal steps (a0 = 3/2, h = 2 c'^{n-1}
+// - c'^{n-2} / 2; position to c'' = (c'^{n-1} - c'^{n-2}) / dt), started by one BDF1 step
+// from rest, as pulmo-fsi does (Simulation::valve_second_order).
+ValveState integrate_implicit_bdf2(double t_end, int steps, double beta, const ImplicitValveForces& f) {
+  const double dt = t_end / steps;
+  ValveState s{0, 0};
+  double older = 0;  // c'^{n-2}
+  for (int n = 0; n < steps; ++n) {
+    const bool second = s.dc_dt != 0;
+    const double c = implicit_valve_position(s, dt, second ? (s.dc_dt - older) / dt : 0.0);
+    const double v = second ? implicit_valve_velocity(c, 2 * s.dc_dt - 0.5 * older, dt, beta, f, 1.5)
+                            : implicit_valve_velocity(c, s.dc_dt, dt, beta, f);
+    older = s.dc_dt;
+    s = {c, v};
+  }
+  return s;
+}
+}  // namespace
+
+// The same analytic solution: BDF2 in the velocity and c'' in the position make the step
+// second order (halving dt quarters the error, ratio 4 +- 0.6), and at 100 steps it is more
+// than 10 times closer than BDF1's.
+TEST(ValveImplicit, Bdf2StepIsSecondOrder) {
+  ImplicitValveForces f;
+  f.mass = 1e-6;
+  f.fluid_per_velocity = -2e-5;
+  f.fluid_static = 3e-4;
+  f.elastic = 1e-4;
+  const double beta = 30, lambda = beta - f.fluid_per_velocity / f.mass, a = (f.fluid_static - f.elastic) / f.mass;
+  const double t_end = 0.004;
+  const double v_exact = a / lambda * (1 - std::exp(-lambda * t_end));
+  const double c_exact = a / lambda * t_end - a / (lambda * lambda) * (1 - std::exp(-lambda * t_end));
+  double previous_v = 0, previous_c = 0;
+  for (int steps : {50, 100, 200, 400}) {
+    const auto s = integrate_implicit_bdf2(t_end, steps, beta, f);
+    const double ev = std::abs(s.dc_dt - v_exact), ec = std::abs(s.c - c_exact);
+    std::printf("[implicit bdf2] %d steps: velocity error %.3g, position error %.3g\n", steps, ev / v_exact,
+                ec / c_exact);
+    if (previous_v > 0) {
+      EXPECT_NEAR(previous_v / ev, 4.0, 0.6) << steps;
+      EXPECT_NEAR(previous_c / ec, 4.0, 0.6) << steps;
+    }
+    previous_v = ev;
+    previous_c = ec;
+  }
+  const auto bdf1 = integrate_implicit({0, 0}, t_end, 100, beta, f);
+  const auto bdf2 = integrate_implicit_bdf2(t_end, 100, beta, f);
+  EXPECT_LT(std::abs(bdf2.dc_dt - v_exact), 0.1 * std::abs(bdf1.dc_dt - v_exact));
+  EXPECT_LT(std::abs(bdf2.c - c_exact), 0.1 * std::abs(bdf1.c - c_exact));
+}
+
 // The reason for the scheme: a fluid damping far beyond what the explicit step can carry
 // (-F1 dt / M = 40). The explicitly lagged force, F0 + F1 c'^{n-1}, grows 39-fold a step; the implicit step goes straight to the terminal velocity (F0 - gamma E)/(-F1)
 // and stays there without overshoot.

@@ -103,6 +103,17 @@ TEST(FsiBadInputs, AdaptiveStepsOutsideTheirBounds) {
                      "the two-way coupling ('circulation/coupling' = two-way) advances its 0D model with the fixed");
 }
 
+TEST(FsiBadInputs, PcdWithoutAPressureBoundary) {
+  // PCD fixes the pressure of its Laplacian on the pressure boundaries; with velocity on
+  // every boundary there is none, and the stage says so before the first step.
+  auto c = make_case("pcd-no-pressure");
+  write_file(c.prm, std::string(good_prm) +
+                        "subsection boundary conditions\n  set pressure =\n  set velocity = inlet: 0, 0, 0.01; outlet: 0, 0, "
+                        "0.01\nend\n");
+  expect_input_error(c, run(c, "--set \"linear solver/schur complement=pcd\""),
+                     "'linear solver/schur complement' = pcd needs a pressure boundary");
+}
+
 TEST(FsiBadInputs, BcTableWithNaN) {
   auto c = make_case("nan");
   write_file(c.bc, "t,p_in,p_out\n0,10,0\n1,nan,0\n");

@@ -152,9 +152,14 @@ TEST(FsiKernels, OptimisedElementKernelMatchesReference) {
     const ResistiveData* v = (variant & 4) ? &valve : nullptr;
     const bool bdf2 = variant & 8;
     if (bdf2) k.mass_factor = 1.4;  // a0 of a step 2/3 of the one before
-    ElementSystem fast, ref;
+    ElementSystem fast, ref, kept;
     assemble_vms_element(x, u, k, v, fast, bdf2 ? &h : nullptr);
     assemble_vms_element_reference(x, u, k, v, ref, bdf2 ? &h : nullptr);
+    // The kernel from a geometry computed beforehand (the assembly keeps it) is the same
+    // arithmetic: bitwise equal.
+    assemble_vms_element(cell_geometry(x), u, k, v, kept, bdf2 ? &h : nullptr);
+    ASSERT_EQ(kept.matrix, fast.matrix) << "variant " << variant;
+    ASSERT_EQ(kept.rhs, fast.rhs) << "variant " << variant;
     double scale = 0, rscale = 0;
     for (double e : ref.matrix) scale = std::max(scale, std::abs(e));
     for (double e : ref.rhs) rscale = std::max(rscale, std::abs(e));
@@ -226,4 +231,48 @@ TEST(FsiKernels, ValveVelocityRhsIsTheLeafletVelocityPartOfTheRhs) {
     for (int i = 0; i < element_dofs; ++i)
       EXPECT_NEAR(with.rhs[i] - without.rhs[i], part[i], 1e-12 * scale) << "supg " << supg << " rhs " << i;
   }
+}
+
+// The pressure-space matrices of the PCD Schur approximation (solve/pcd_pc.hpp) on a
+// distorted cell: the Laplacian is symmetric with zero row sums (constants in its kernel),
+// the mass sums to the volume, the convection is skew-symmetric and, for a constant w,
+// p^T N q is int q (w.grad p) for linear p and q; the valve weights the Laplacian by
+// m / (m + sigma), exactly so for a sigma constant over the cell.
+TEST(FsiKernels, PressureElementMatricesHaveTheirIdentities) {
+  std::array<Vec3, 8> x = box(2e-3, 1.5e-3, 2.5e-3);
+  for (int a = 0; a < 8; ++a) x[a] += 1e-4 * Vec3(std::sin(3.0 * a), std::cos(5.0 * a), 0.0);
+  const Vec3 w(0.3, -0.2, 0.5);
+  std::array<Vec3, 8> ws;
+  ws.fill(w);
+  const auto e = pressure_element(x, ws, nullptr, 1e5);
+  double volume = 0, scale = 0;
+  for (int i = 0; i < 64; ++i) {
+    volume += e.mass[i];
+    scale = std::max(scale, std::abs(e.laplacian[i]));
+  }
+  const auto m = hex_mass_matrix(x);
+  double exact_volume = 0;
+  for (double v : m) exact_volume += v;
+  EXPECT_NEAR(volume, exact_volume, 1e-14);
+  for (int a = 0; a < 8; ++a) {
+    double row = 0;
+    for (int b = 0; b < 8; ++b) {
+      row += e.laplacian[8 * a + b];
+      EXPECT_NEAR(e.laplacian[8 * a + b], e.laplacian[8 * b + a], 1e-12 * scale);
+      EXPECT_EQ(e.weighted_laplacian[8 * a + b], e.laplacian[8 * a + b]);
+      EXPECT_NEAR(e.convection[8 * a + b], -e.convection[8 * b + a], 1e-15);
+    }
+    EXPECT_NEAR(row, 0.0, 1e-12 * scale);
+  }
+  // p = x (the nodal x coordinates), q = 1: p^T N^T 1 = sum_ab N_ab p_b = int (1/2)(w.grad x) - int (1/2) x (w.grad 1)
+  // = w_x V / 2.
+  double pnq = 0;
+  for (int a = 0; a < 8; ++a)
+    for (int b = 0; b < 8; ++b) pnq += e.convection[8 * a + b] * x[b][0];
+  EXPECT_NEAR(pnq, 0.5 * w[0] * exact_volume, 1e-12 * exact_volume);
+  ResistiveData valve;
+  valve.active = true;
+  valve.sigma.fill(3e5);
+  const auto ev = pressure_element(x, ws, &valve, 1e5);
+  for (int i = 0; i < 64; ++i) EXPECT_NEAR(ev.weighted_laplacian[i], 0.25 * e.laplacian[i], 1e-12 * scale);
 }

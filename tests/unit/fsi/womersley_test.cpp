@@ -144,12 +144,14 @@ struct Errors {
 
 // Runs `periods` periods at `steps_per_period`; the fit and errors over the last period.
 Errors run_womersley(double edge, double alpha, int steps_per_period, int periods, const std::string& treatment,
-                     int tau_steps_per_period = 0, const std::string& scheme = "bdf1") {
+                     int tau_steps_per_period = 0, const std::string& scheme = "bdf1",
+                     const std::string& schur = "selfp") {
   const auto& p = pipe(edge);
   const double r = p.effective_radius(), w = omega_for(alpha, r), period = 2 * M_PI / w;
   const std::string run = p.folder + fmt::format("/run-a{:g}-n{}-{}{}-{}", alpha, steps_per_period, treatment.substr(0, 4),
                                                  tau_steps_per_period ? fmt::format("-tau{}", tau_steps_per_period) : "",
-                                                 scheme);
+                                                 scheme) +
+                          (schur == "selfp" ? "" : "-" + schur);
   const double tau_dt = tau_steps_per_period ? period / tau_steps_per_period : 0.0;
   nlohmann::json summary;
   run_pulmo_fsi(p.hex_file,
@@ -159,16 +161,17 @@ Errors run_womersley(double edge, double alpha, int steps_per_period, int period
                  "boundary conditions/inlet treatment=" + treatment, "time/start time=0", "time/scheme=" + scheme,
                  fmt::format("time/time step={:.17g}", period / steps_per_period),
                  fmt::format("time/end time={:.17g}", periods * period), "valve/motion=none",
-                 "linear solver/relative tolerance=1e-6", "output/every=100000", "output/checkpoint every=100000"},
+                 "linear solver/relative tolerance=1e-6", "linear solver/schur complement=" + schur,
+                 "output/every=100000", "output/checkpoint every=100000"},
                 run, summary, std::getenv("PULMO_FSI_LONG") ? "mpirun -np 2" : "");
   std::vector<double> t, q;
   read_flow(run, t, q);
   const Womersley exact = analytic(w, r), num = fit(t, q, w, (periods - 1) * period, periods * period);
   Errors e{num.mean / exact.mean - 1, std::abs(num.amplitude) / std::abs(exact.amplitude) - 1,
            std::arg(num.amplitude / exact.amplitude) * 180 / M_PI, num};
-  std::printf("%s, alpha %g, T/%d, %s inlet, %ld hexahedra: mean %.5g vs %.5g m^3/s (%+.2f %%), amplitude %.5g vs %.5g "
+  std::printf("%s, %s, alpha %g, T/%d, %s inlet, %ld hexahedra: mean %.5g vs %.5g m^3/s (%+.2f %%), amplitude %.5g vs %.5g "
               "(%+.2f %%), phase %+.2f degrees; unconverged steps %d\n",
-              scheme.c_str(), alpha, steps_per_period, treatment.c_str(), static_cast<long>(p.mesh.n_cells()), num.mean, exact.mean,
+              scheme.c_str(), schur.c_str(), alpha, steps_per_period, treatment.c_str(), static_cast<long>(p.mesh.n_cells()), num.mean, exact.mean,
               100 * e.mean, std::abs(num.amplitude), std::abs(exact.amplitude), 100 * e.amplitude, e.phase_deg,
               summary.value("unconverged_steps", -1));
   std::fflush(stdout);
@@ -176,7 +179,8 @@ Errors run_womersley(double edge, double alpha, int steps_per_period, int period
   // from which tests/validation/report.py writes the validation report.
   std::string inlet = treatment;
   std::replace(inlet.begin(), inlet.end(), ' ', '-');
-  const std::string key = fmt::format("{}alpha{:g}_T{}_{}{}", scheme == "bdf1" ? "" : scheme + "_", alpha,
+  const std::string key = fmt::format("{}{}alpha{:g}_T{}_{}{}", schur == "selfp" ? "" : schur + "_",
+                                      scheme == "bdf1" ? "" : scheme + "_", alpha,
                                       steps_per_period, inlet,
                                       tau_steps_per_period ? fmt::format("_tau{}", tau_steps_per_period) : "");
   ::testing::Test::RecordProperty(key + "_hexahedra", fmt::format("{}", p.mesh.n_cells()));
@@ -220,6 +224,23 @@ TEST(Womersley, Alpha4WithinThreePercentAndThreeDegrees) {
   EXPECT_LT(std::abs(e.amplitude), amplitude_tol);
   EXPECT_LT(std::abs(e.phase_deg), phase_tol);
   EXPECT_LT(std::abs(e.mean), full ? 0.03 : small_mean_tol);
+}
+
+TEST(Womersley, PcdSchurApproximationMeetsTheAlpha4Bounds) {
+  // The solver choice of issue 22: the pressure convection-diffusion Schur approximation
+  // (solve/pcd_pc.hpp) must give the Womersley flow as selfp does (the linear solves stop at
+  // 1e-6, so both solutions agree to about that), within the same bounds as Alpha4 above.
+  const bool full = long_runs();
+  const double edge = full ? 0.0005 : 0.0008;
+  const int steps = full ? 160 : 80, periods = full ? 4 : 3;
+  const Errors selfp = run_womersley(edge, 4, steps, periods, "tangential");
+  const Errors pcd = run_womersley(edge, 4, steps, periods, "tangential", 0, "bdf1", "pcd");
+  EXPECT_LT(std::abs(pcd.amplitude), full ? 0.03 : small_amplitude_tol);
+  EXPECT_LT(std::abs(pcd.phase_deg), full ? 3.0 : small_phase_tol);
+  EXPECT_LT(std::abs(pcd.mean), full ? 0.03 : small_mean_tol);
+  EXPECT_NEAR(pcd.mean, selfp.mean, 1e-3);
+  EXPECT_NEAR(pcd.amplitude, selfp.amplitude, 1e-3);
+  EXPECT_NEAR(pcd.phase_deg, selfp.phase_deg, 0.05);
 }
 
 TEST(Womersley, Bdf2PhaseErrorAtLeastFourTimesSmallerThanBdf1) {

@@ -43,6 +43,11 @@ def figures(run):
         "closing_s": events["closing"]["start"] if "closing" in events else None,
         "peak_inflow_m3_s": column_max(rows, "Q_inlet", -1.0),
         "peak_u_m_s": column_max(rows, "u_max"),
+        # The same over the steps with the valve fully open: the maximum above can be a
+        # one-step spike at nodes the closing leaflets sweep (Full FSI, fixed run: 1.02 m/s at
+        # 0.461 s, c = 0.36, against 0.98 at peak systole), which no step size samples alike.
+        "peak_u_open_m_s": max([float(r["u_max"]) for r in rows if float(r["c"]) >= 1.0] or [float("nan")]),
+        "commit": json.load(open(os.path.join(work, run, "fsi.provenance.json"))).get("git_commit", "?"),
         "peak_jump_Pa": post["p_jump_peak"],
         "peak_jump_every_step_Pa": column_max(rows, "dp_in_out"),
         "peak_wss_Pa": wss,
@@ -54,7 +59,8 @@ def compare(fixed, run):
     for k in ("opening_s", "closing_s"):
         if fixed[k] is not None and run[k] is not None:
             c[k.replace("_s", "_shift_ms")] = 1e3 * (run[k] - fixed[k])
-    for k in ("peak_inflow_m3_s", "peak_u_m_s", "peak_jump_Pa", "peak_jump_every_step_Pa", "peak_wss_Pa"):
+    for k in ("peak_inflow_m3_s", "peak_u_m_s", "peak_u_open_m_s", "peak_jump_Pa", "peak_jump_every_step_Pa",
+              "peak_wss_Pa"):
         c[k.rsplit("_", 1)[0] + "_rel"] = run[k] / fixed[k] - 1 if fixed[k] else None
     shifts = [abs(c[k]) for k in ("opening_shift_ms", "closing_shift_ms") if k in c]
     peaks = [abs(c[k]) for k in ("peak_inflow_m3_rel", "peak_u_m_rel", "peak_jump_rel", "peak_wss_rel")
@@ -75,8 +81,9 @@ def wall_indices(run):
 
 
 result = {"systole": {}, "beat": None}
-table = ["| run | steps | wall [s] | wall ratio | opening [s] | closing [s] | peak inflow [mL/s] | peak |u| [m/s] | "
-         "peak jump [Pa] | peak WSS [Pa] | goal |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+table = ["| run | commit | steps | wall [s] | wall ratio | opening [s] | closing [s] | peak inflow [mL/s] | "
+         "peak |u| [m/s] | peak jump [Pa] | peak WSS [Pa] | goal | peak |u| valve open [m/s] |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 fmt_t = lambda v: "-" if v is None else "%.4f" % v
 for valve in ("instantaneous", "full-fsi"):
     fixed_name = "systole-%s-fixed" % valve
@@ -95,11 +102,12 @@ for valve in ("instantaneous", "full-fsi"):
                                        for k, v in entry.items() if k != "fixed"]
     for label, f, c in rows:
         rel = lambda k: "" if c is None or c.get(k) is None else " (%+.2f %%)" % (100 * c[k])
-        table.append("| %s %s | %d | %.0f | %s | %s | %s | %.1f%s | %.3f%s | %.0f%s | %.2f%s | %s |" % (
-            valve, label, f["steps"], f["wall_time_s"], "" if c is None else "%.3f" % c["wall_time_ratio"],
+        table.append("| %s %s | %s | %d | %.0f | %s | %s | %s | %.1f%s | %.3f%s | %.0f%s | %.2f%s | %s | %.3f%s |" % (
+            valve, label, f["commit"], f["steps"], f["wall_time_s"], "" if c is None else "%.3f" % c["wall_time_ratio"],
             fmt_t(f["opening_s"]), fmt_t(f["closing_s"]), 1e6 * f["peak_inflow_m3_s"], rel("peak_inflow_m3_rel"),
             f["peak_u_m_s"], rel("peak_u_m_rel"), f["peak_jump_Pa"], rel("peak_jump_rel"), f["peak_wss_Pa"],
-            rel("peak_wss_rel"), "" if c is None else ("met" if c["goal_met"] else "missed")))
+            rel("peak_wss_rel"), "" if c is None else ("met" if c["goal_met"] else "missed"), f["peak_u_open_m_s"],
+            rel("peak_u_open_m_rel")))
 
 if os.path.exists(os.path.join(work, "beat-adaptive-bdf2", "summary.json")):
     import numpy as np

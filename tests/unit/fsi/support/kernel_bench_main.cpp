@@ -1,5 +1,6 @@
-// fsi-kernel-bench: CPU time per call of the optimised VMS element kernel and of the
-// reference one (solver/fsi/kernels), for bench.sh's before/after table. Not a test.
+// fsi-kernel-bench: CPU time per call of the reference VMS element kernel, of the optimised
+// one, and of the optimised one from a cell geometry computed beforehand (as the assembly
+// keeps it; solver/fsi/kernels), for bench.sh's before/after table. Not a test.
 // Usage: fsi-kernel-bench [CALLS]
 #include <cmath>
 #include <cstdio>
@@ -27,18 +28,21 @@ int main(int argc, char** argv) {
   }
   FluidCoefficients k;
   ElementSystem es;
-  double check = 0, us[2] = {1e300, 1e300};
+  const CellGeometry geometry = cell_geometry(x);
+  double check = 0, us[3] = {1e300, 1e300, 1e300};
   for (int repeat = 0; repeat < 3; ++repeat)
-    for (int v = 0; v < 2; ++v) {
+    for (int v = 0; v < 3; ++v) {
       const double t0 = cpu_seconds();
       for (int i = 0; i < calls; ++i) {
         u[0][0] = 1e-6 * i;
         if (v == 0) assemble_vms_element_reference(x, u, k, nullptr, es);
-        else assemble_vms_element(x, u, k, nullptr, es);
+        else if (v == 1) assemble_vms_element(x, u, k, nullptr, es);
+        else assemble_vms_element(geometry, u, k, nullptr, es);
         check += es.matrix[i % 1024];
       }
       us[v] = std::min(us[v], 1e6 * (cpu_seconds() - t0) / calls);
     }
-  std::printf("{\"reference_us\": %.3f, \"optimised_us\": %.3f, \"check\": %.6g}\n", us[0], us[1], check);
+  std::printf("{\"reference_us\": %.3f, \"optimised_us\": %.3f, \"cached_geometry_us\": %.3f, \"check\": %.6g}\n",
+              us[0], us[1], us[2], check);
   return 0;
 }
