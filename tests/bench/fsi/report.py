@@ -161,8 +161,10 @@ for r in runs:
     ba.append({"label": r["label"], "median_step_s": m["step_s"], "mean_step_s": d["mean"]["step_s"], "median": m})
 res["before_after"] = ba
 p("")
-p("Element kernel (CPU time per hexahedron, fsi-kernel-bench): reference %.2f us, optimised %.2f us (x %.2f)." % (
-    kernel["reference_us"], kernel["optimised_us"], kernel["reference_us"] / kernel["optimised_us"]))
+p("Element kernel (CPU time per hexahedron, fsi-kernel-bench): reference %.2f us, optimised %.2f us (x %.2f), "
+  "optimised from the kept cell geometry (the assembly's default) %.2f us." % (
+    kernel["reference_us"], kernel["optimised_us"], kernel["reference_us"] / kernel["optimised_us"],
+    kernel.get("cached_geometry_us", float("nan"))))
 core_gain = None
 if len(pair) == 2:
     both = [q["optimised_us"] for q in pair]
@@ -220,12 +222,15 @@ if t:
     p("What bounds the step: the Krylov solve moves about %.0f MB per GMRES iteration (matrix %.1f M nonzeros, "
       "selfp Schur matrix ~125 nonzeros per pressure row under BoomerAMG, operator complexity %s); at the 2-thread "
       "STREAM triad (%.1f GB/s) the %.1f iterations of a step need at least %.3f s, measured %.3f s (%.0f %% of "
-      "STREAM). Assembly reaches %.0f %% of STREAM: it is bound by the element kernel's arithmetic (%.1f us per "
-      "hexahedron, %d hexahedra per rank), not by memory." % (
+      "STREAM). Assembly reaches %.0f %% of STREAM by the byte model above; the element kernel takes %.3f s of its "
+      "%.3f s (%.2f us per hexahedron from the kept geometry, %d hexahedra per rank); the rest is the scatter of "
+      "1024 values a cell into the CSR arrays, MatZeroEntries and the ghost rows, memory traffic the 24 bytes per "
+      "nonzero of the model undercount (a value is added to by up to 8 cells)." % (
           bw["bytes_per_iteration"] / 1e6, (t["summary"].get("matrix_nonzeros") or 0) / 1e6,
           sizes["operator_complexity"], bw["stream_GBs"], m["krylov_its"], bw["min_solve_s_at_stream"], m["solve_s"],
-          100 * bw["solve_fraction"], 100 * bw["assembly_fraction"], kernel["optimised_us"],
-          t["summary"]["cells"] // 2))
+          100 * bw["solve_fraction"], 100 * bw["assembly_fraction"],
+          1e-6 * kernel.get("cached_geometry_us", kernel["optimised_us"]) * (t["summary"]["cells"] // 2),
+          m["assembly_s"], kernel.get("cached_geometry_us", kernel["optimised_us"]), t["summary"]["cells"] // 2))
     p("")
 t1 = data.get("thesis-np1")
 if t and t1 and core_gain:
@@ -251,14 +256,30 @@ if os.path.exists(solver_runs_file):
       "included); a run that stopped shows its stage message:")
     p("")
     p("| case | Schur approximation | result | s/step (median) | mean | PC set-up (mean) | solve (median) | "
-      "GMRES its (mean) | max |")
-    p("|---|---|---|---|---|---|---|---|---|")
+      "GMRES its (mean) | max | peak inflow against selfp |")
+    p("|---|---|---|---|---|---|---|---|---|---|")
     res["schur_approximations"] = []
-    for r in json.load(open(solver_runs_file)):
-        folder = os.path.join(work, r["name"])
-        monitor = os.path.join(folder, "monitor.csv")
-        rows = list(csv.DictReader(open(monitor))) if os.path.exists(monitor) else []
+    solver_runs = json.load(open(solver_runs_file))
+
+    def monitor_rows(name):
+        path = os.path.join(work, name, "monitor.csv")
+        return list(csv.DictReader(open(path))) if os.path.exists(path) else []
+
+    def peak_inflow(rows):
+        return max((abs(float(x["Q_inlet"])) for x in rows), default=0.0)
+
+    # A GMRES that stops at once on a vanishing preconditioned residual reports success:
+    # the inflow against selfp's tells a solution from a false convergence.
+    selfp_inflow = {r["case"]: peak_inflow(monitor_rows(r["name"])) for r in solver_runs
+                    if r["schur"] == "selfp" and r["status"] == "ok"}
+    for r in solver_runs:
+        rows = monitor_rows(r["name"])
         entry = {"case": r["case"], "schur": r["schur"], "status": r["status"], "steps": len(rows)}
+        reference = selfp_inflow.get(r["case"])
+        if reference and rows:
+            entry["peak_inflow_against_selfp"] = peak_inflow(rows) / reference - 1
+        if r["status"] == "ok" and abs(entry.get("peak_inflow_against_selfp", 0.0)) > 0.05:
+            entry["status"] = "false convergence"
         if r["status"] == "ok" and rows:
             steady = rows[1:] if len(rows) > 1 else rows
             its = [float(x["krylov_its"]) for x in rows]
@@ -267,15 +288,18 @@ if os.path.exists(solver_runs_file):
                           "mean_pc_setup_s": statistics.mean(float(x["pc_setup_s"]) for x in rows),
                           "median_solve_s": statistics.median(float(x["solve_s"]) for x in steady),
                           "mean_its": statistics.mean(its), "max_its": max(its)})
-            p("| %s | %s | %d steps | %.3f | %.3f | %.3f | %.3f | %.1f | %.0f |" % (
-                r["case"], r["schur"], len(rows), entry["median_step_s"], entry["mean_step_s"],
-                entry["mean_pc_setup_s"], entry["median_solve_s"], entry["mean_its"], entry["max_its"]))
+            against = entry.get("peak_inflow_against_selfp")
+            p("| %s | %s | %s | %.3f | %.3f | %.3f | %.3f | %.1f | %.0f | %s |" % (
+                r["case"], r["schur"], "%d steps" % len(rows) if entry["status"] == "ok" else
+                "**%s** (%d steps)" % (entry["status"], len(rows)), entry["median_step_s"], entry["mean_step_s"],
+                entry["mean_pc_setup_s"], entry["median_solve_s"], entry["mean_its"], entry["max_its"],
+                "" if against is None else "%+.2f %%" % (100 * against)))
         else:
             log = open(os.path.join(work, "log-%s.txt" % r["name"])).read()
             m = re.search(r"pulmo-fsi: (numerical failure[^\n]*?iterations[^\n]*?\))", log)
             entry["message"] = m.group(1) if m else "stopped (see log-%s.txt)" % r["name"]
-            p("| %s | %s | stopped after %d steps: %s | | | | | | |" % (r["case"], r["schur"], len(rows),
-                                                                      entry["message"]))
+            p("| %s | %s | stopped after %d steps: %s | | | | | | | |" % (r["case"], r["schur"], len(rows),
+                                                                        entry["message"]))
         res["schur_approximations"].append(entry)
     p("")
 p("Peak RSS: the largest rank's maximum resident set (GNU time over mpirun); the total is at most ranks x that.")

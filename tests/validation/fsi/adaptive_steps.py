@@ -109,14 +109,12 @@ for valve in ("instantaneous", "full-fsi"):
             rel("peak_wss_rel"), "" if c is None else ("met" if c["goal_met"] else "missed"), f["peak_u_open_m_s"],
             rel("peak_u_open_m_rel")))
 
-if os.path.exists(os.path.join(work, "beat-adaptive-bdf2", "summary.json")):
+def beat_difference(reference, run):
+    """TAWSS and OSI of `run` against `reference` at every wall point."""
     import numpy as np
-    tf, of = wall_indices("beat-fixed-5e-4")
-    ta, oa = wall_indices("beat-adaptive-bdf2")
-    sf = json.load(open(os.path.join(work, "beat-fixed-5e-4", "summary.json")))
-    sa = json.load(open(os.path.join(work, "beat-adaptive-bdf2", "summary.json")))
-    beat = {"fixed_wall_time_s": sf["wall_time_s"], "fixed_steps": sf["steps"],
-            "adaptive_wall_time_s": sa["wall_time_s"], "adaptive_steps": sa["steps"],
+    tf, of = wall_indices(reference)
+    ta, oa = wall_indices(run)
+    return {"reference": reference, "run": run,
             "tawss_max_rel_difference": float(np.max(np.abs(ta - tf)) / np.max(tf)),
             "tawss_mean_rel_difference": float(np.mean(ta) / np.mean(tf) - 1),
             "osi_max_abs_difference": float(np.max(np.abs(oa - of))),
@@ -124,17 +122,38 @@ if os.path.exists(os.path.join(work, "beat-adaptive-bdf2", "summary.json")):
             "osi_p99_abs_difference": float(np.percentile(np.abs(oa - of), 99)),
             "osi_fraction_within_0.02": float(np.mean(np.abs(oa - of) <= 0.02)),
             "wall_points": int(len(of))}
+
+
+def beat_row(label, run, d, goal):
+    return "| %s | %d | %.0f | %.2f %% | %+.2f %% | %.4f | %.4f | %.4f | %.1f %% of %d | %s |" % (
+        label, run["steps"], run["wall_time_s"], 100 * d["tawss_max_rel_difference"],
+        100 * d["tawss_mean_rel_difference"], d["osi_max_abs_difference"], d["osi_p99_abs_difference"],
+        d["osi_mean_abs_difference"], 100 * d["osi_fraction_within_0.02"], d["wall_points"], goal)
+
+
+if os.path.exists(os.path.join(work, "beat-adaptive-bdf2", "summary.json")):
+    sf = json.load(open(os.path.join(work, "beat-fixed-5e-4", "summary.json")))
+    sa = json.load(open(os.path.join(work, "beat-adaptive-bdf2", "summary.json")))
+    beat = {"fixed_wall_time_s": sf["wall_time_s"], "fixed_steps": sf["steps"],
+            "adaptive_wall_time_s": sa["wall_time_s"], "adaptive_steps": sa["steps"]}
+    beat.update(beat_difference("beat-fixed-5e-4", "beat-adaptive-bdf2"))
     beat["goal_met"] = bool(beat["tawss_max_rel_difference"] <= 0.05 and beat["osi_max_abs_difference"] <= 0.02)
     result["beat"] = beat
     table += ["", "| full beat | steps | wall [s] | TAWSS max diff | TAWSS mean diff | OSI max diff | OSI 99th percentile "
                   "| OSI mean diff | points within 0.02 | goal |",
               "|---|---|---|---|---|---|---|---|---|---|",
               "| fixed 5e-4 s | %d | %.0f | | | | | | | |" % (sf["steps"], sf["wall_time_s"]),
-              "| adaptive BDF2 | %d | %.0f | %.2f %% | %+.2f %% | %.4f | %.4f | %.4f | %.1f %% of %d | %s |" % (
-                  sa["steps"], sa["wall_time_s"], 100 * beat["tawss_max_rel_difference"],
-                  100 * beat["tawss_mean_rel_difference"], beat["osi_max_abs_difference"],
-                  beat["osi_p99_abs_difference"], beat["osi_mean_abs_difference"],
-                  100 * beat["osi_fraction_within_0.02"], beat["wall_points"], "met" if beat["goal_met"] else "missed")]
+              beat_row("adaptive BDF2 against fixed 5e-4 s", sa, beat, "met" if beat["goal_met"] else "missed")]
+    # The reference's own time error: the fixed BDF1 beat at half its step, where it exists.
+    if os.path.exists(os.path.join(work, "beat-fixed-2.5e-4", "summary.json")):
+        sh = json.load(open(os.path.join(work, "beat-fixed-2.5e-4", "summary.json")))
+        own = beat_difference("beat-fixed-2.5e-4", "beat-fixed-5e-4")
+        adaptive = beat_difference("beat-fixed-2.5e-4", "beat-adaptive-bdf2")
+        beat["against_fixed_2.5e-4"] = {"fixed_5e-4": own, "adaptive_bdf2": adaptive,
+                                        "fixed_2.5e-4_steps": sh["steps"], "fixed_2.5e-4_wall_time_s": sh["wall_time_s"]}
+        table += ["| fixed 2.5e-4 s | %d | %.0f | | | | | | | |" % (sh["steps"], sh["wall_time_s"]),
+                  beat_row("fixed 5e-4 s against fixed 2.5e-4 s", sf, own, ""),
+                  beat_row("adaptive BDF2 against fixed 2.5e-4 s", sa, adaptive, "")]
 with open(os.path.join(work, "load.txt")) as f:
     result["load_before"] = f.read().strip()
 result["table"] = table

@@ -8,7 +8,8 @@
 #     adaptive BDF1 and BDF2 (the default tolerance, dt max 1 ms), and BDF2 at the
 #     default dt max (0.8 ms);
 #   a full beat (0-0.8 s, prescribed valve): fixed BDF1 at 5e-4 s against adaptive BDF2,
-#     for TAWSS and OSI (pulmo-post).
+#     for TAWSS and OSI (pulmo-post), and fixed BDF1 at 2.5e-4 s, the 5e-4 s reference's own
+#     time error.
 # Fields at the same output times in every run (output/interval = 0.01 s), so that
 # pulmo-post's maxima (WSS, the valve jump) sample the same instants; the monitor's maxima
 # are over every step. adaptive_steps.py compares (events within 1 ms, peaks within 1 %,
@@ -87,6 +88,8 @@ for part in ${ADAPTIVE_PARTS:-systole beat}; do
     # stabilised operator, so that the difference is the time error's.
     run beat-fixed-5e-4 beat_prm --set "time/time step=5e-4" --set "stabilisation/tau time step=1e-4"
     run beat-adaptive-bdf2 beat_prm "${adaptive[@]}" --set time/scheme=bdf2 --set "time/dt max=1e-3"
+    # The reference's own time error (BDF1 is first order): the fixed beat at half its step.
+    run beat-fixed-2.5e-4 beat_prm --set "time/time step=2.5e-4" --set "stabilisation/tau time step=1e-4"
   fi
 done
 /usr/bin/python3 "$src/tests/validation/fsi/adaptive_steps.py" "$work"
