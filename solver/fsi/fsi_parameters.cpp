@@ -26,10 +26,11 @@ void declare_fsi_parameters(Parameters& prm) {
             "adaptive: the smallest step (a step at dt min is accepted whatever its error). Full FSI's implicit "
             "valve coupling goes unstable below about 1e-5 s on the demo patients (a light valve's added mass)",
             1e-9, 10.0)
-      .real("time/dt max", 8e-4, "s",
+      .real("time/dt max", 7e-4, "s",
             "adaptive: the largest step (the CFL limit at the peak velocity, 0.9 m/s through the valve's 1.1-1.3 mm "
-            "cells of the thesis meshes, is about 1.3 ms; with BDF2, 1 ms left the systolic peaks of patient-a 1 % "
-            "from the fixed 0.1 ms run, 0.8 ms 0.3 %: tests/validation/report.md)",
+            "cells of the thesis meshes, is about 1.3 ms; with BDF2 on patient-a, 1 ms left the systolic peaks 1 % "
+            "from the fixed 0.1 ms run, 0.8 and 0.7 ms 0.3 and 0.1 %, and a beat's OSI 0.063, 0.021 and 0.014 from "
+            "the fixed 0.5 ms beat's: tests/validation/report.md)",
             1e-9, 10.0)
       .real("time/tolerance", 2e-3, "",
             "adaptive: the velocity's local error per step (root mean square over the nodes), relative to the step's "

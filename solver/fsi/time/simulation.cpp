@@ -874,6 +874,10 @@ double Simulation::step_limit(double t) const {
   const StepControl& control = stepper_->control();
   double limit = std::numeric_limits<double>::infinity();
   const double dc_max = valve_step_change();
+  // The probes below look no further than the end: the step lands there anyway, and a
+  // bc.csv or opening table need cover no more than the run (a probe past a table that
+  // ends at the end time stopped a beat run).
+  const double remaining = t_end_ - t;
   // The valve: |dc| <= 1/N per step, from c' and c'' (Full FSI) or from c(t) itself (table).
   if (motion_->mode() == riis::ValveMotion::Mode::full_fsi) {
     const double speed = std::abs(valve_.dc_dt);
@@ -882,13 +886,13 @@ double Simulation::step_limit(double t) const {
     if (speed > 0) limit = std::min(limit, dc_max / speed);
     if (acceleration > 0) limit = std::min(limit, std::sqrt(2 * dc_max / acceleration));
   } else if (motion_->mode() == riis::ValveMotion::Mode::table) {
-    double dt = std::min(stepper_->proposal(), control.dt_max);
+    double dt = std::min({stepper_->proposal(), control.dt_max, remaining});
     while (dt > control.dt_min && std::abs(motion_->prescribed(t + dt) - motion_->prescribed(t)) > dc_max) dt *= 0.5;
     limit = std::min(limit, dt);
   }
   // The boundary data: each signal changes by at most the given fraction of its range.
   const double fraction = prm_.get_real("time/boundary change per step");
-  double dt = std::min({stepper_->proposal(), control.dt_max, limit});
+  double dt = std::min({stepper_->proposal(), control.dt_max, limit, remaining});
   while (dt > control.dt_min && bcs_->signal_change(t, t + dt) > fraction) dt *= 0.7;
   return std::min(limit, dt);
 }

@@ -114,6 +114,17 @@ TEST(FsiBadInputs, PcdWithoutAPressureBoundary) {
                      "'linear solver/schur complement' = pcd needs a pressure boundary");
 }
 
+TEST(FsiBadInputs, AdaptiveRunEndsWhereTheBcTableEnds) {
+  // Good input at the edge: a table that covers the run exactly. The adaptive step's
+  // boundary-data limit probes t + dt; it must not look past the end time (it did at the
+  // last step of a beat and stopped with "time ... lies outside its range").
+  auto c = make_case("adaptive-table-end");
+  write_file(c.bc, "t,p_in,p_out\n0,10,0\n0.0025,10,0\n");
+  const auto r = run(c, "--set time/adaptive=true --set \"time/end time=0.0025\" --set \"time/dt max=2e-3\"");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(c.dir + "/run/summary.json")) << r.output;
+}
+
 TEST(FsiBadInputs, BcTableWithNaN) {
   auto c = make_case("nan");
   write_file(c.bc, "t,p_in,p_out\n0,10,0\n1,nan,0\n");

@@ -131,29 +131,37 @@ def beat_row(label, run, d, goal):
         d["osi_mean_abs_difference"], 100 * d["osi_fraction_within_0.02"], d["wall_points"], goal)
 
 
-if os.path.exists(os.path.join(work, "beat-adaptive-bdf2", "summary.json")):
-    sf = json.load(open(os.path.join(work, "beat-fixed-5e-4", "summary.json")))
-    sa = json.load(open(os.path.join(work, "beat-adaptive-bdf2", "summary.json")))
-    beat = {"fixed_wall_time_s": sf["wall_time_s"], "fixed_steps": sf["steps"],
-            "adaptive_wall_time_s": sa["wall_time_s"], "adaptive_steps": sa["steps"]}
-    beat.update(beat_difference("beat-fixed-5e-4", "beat-adaptive-bdf2"))
-    beat["goal_met"] = bool(beat["tawss_max_rel_difference"] <= 0.05 and beat["osi_max_abs_difference"] <= 0.02)
-    result["beat"] = beat
+beat_runs = sorted(d for d in os.listdir(work) if d.startswith("beat-adaptive-") and not d.endswith("-post")
+                   and os.path.exists(os.path.join(work, d, "summary.json")))
+if beat_runs and os.path.exists(os.path.join(work, "beat-fixed-5e-4", "summary.json")):
+    summary = lambda name: json.load(open(os.path.join(work, name, "summary.json")))
+    sf = summary("beat-fixed-5e-4")
+    half = os.path.exists(os.path.join(work, "beat-fixed-2.5e-4", "summary.json"))
+    result["beat"] = {"fixed_wall_time_s": sf["wall_time_s"], "fixed_steps": sf["steps"], "adaptive": {}}
     table += ["", "| full beat | steps | wall [s] | TAWSS max diff | TAWSS mean diff | OSI max diff | OSI 99th percentile "
                   "| OSI mean diff | points within 0.02 | goal |",
               "|---|---|---|---|---|---|---|---|---|---|",
-              "| fixed 5e-4 s | %d | %.0f | | | | | | | |" % (sf["steps"], sf["wall_time_s"]),
-              beat_row("adaptive BDF2 against fixed 5e-4 s", sa, beat, "met" if beat["goal_met"] else "missed")]
+              "| fixed 5e-4 s | %d | %.0f | | | | | | | |" % (sf["steps"], sf["wall_time_s"])]
+    for name in beat_runs:
+        sa = summary(name)
+        d = beat_difference("beat-fixed-5e-4", name)
+        d.update({"wall_time_s": sa["wall_time_s"], "steps": sa["steps"],
+                  "goal_met": bool(d["tawss_max_rel_difference"] <= 0.05 and d["osi_max_abs_difference"] <= 0.02)})
+        result["beat"]["adaptive"][name] = d
+        table.append(beat_row("%s against fixed 5e-4 s" % name[len("beat-"):], sa, d,
+                              "met" if d["goal_met"] else "missed"))
     # The reference's own time error: the fixed BDF1 beat at half its step, where it exists.
-    if os.path.exists(os.path.join(work, "beat-fixed-2.5e-4", "summary.json")):
-        sh = json.load(open(os.path.join(work, "beat-fixed-2.5e-4", "summary.json")))
+    if half:
+        sh = summary("beat-fixed-2.5e-4")
         own = beat_difference("beat-fixed-2.5e-4", "beat-fixed-5e-4")
-        adaptive = beat_difference("beat-fixed-2.5e-4", "beat-adaptive-bdf2")
-        beat["against_fixed_2.5e-4"] = {"fixed_5e-4": own, "adaptive_bdf2": adaptive,
-                                        "fixed_2.5e-4_steps": sh["steps"], "fixed_2.5e-4_wall_time_s": sh["wall_time_s"]}
+        result["beat"]["fixed_2.5e-4"] = {"steps": sh["steps"], "wall_time_s": sh["wall_time_s"],
+                                          "fixed_5e-4_against_it": own}
         table += ["| fixed 2.5e-4 s | %d | %.0f | | | | | | | |" % (sh["steps"], sh["wall_time_s"]),
-                  beat_row("fixed 5e-4 s against fixed 2.5e-4 s", sf, own, ""),
-                  beat_row("adaptive BDF2 against fixed 2.5e-4 s", sa, adaptive, "")]
+                  beat_row("fixed 5e-4 s against fixed 2.5e-4 s", sf, own, "")]
+        for name in beat_runs:
+            d = beat_difference("beat-fixed-2.5e-4", name)
+            result["beat"]["adaptive"][name]["against_fixed_2.5e-4"] = d
+            table.append(beat_row("%s against fixed 2.5e-4 s" % name[len("beat-"):], summary(name), d, ""))
 with open(os.path.join(work, "load.txt")) as f:
     result["load_before"] = f.read().strip()
 result["table"] = table

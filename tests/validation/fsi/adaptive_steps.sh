@@ -5,9 +5,10 @@
 #   systole (the fsi stage's window, 0.15-0.55 s at thesis resolution), prescribed valve
 #   (Table 4.2 instants) and Full FSI, each as
 #     fixed   BDF1 at the parameter file's dt (1e-4 s at thesis resolution),
-#     adaptive BDF1 and BDF2 (the default tolerance, dt max 1 ms), and BDF2 at the
-#     default dt max (0.8 ms);
-#   a full beat (0-0.8 s, prescribed valve): fixed BDF1 at 5e-4 s against adaptive BDF2,
+#     adaptive BDF1 and BDF2 (the default tolerance, dt max 1 ms), and BDF2 at dt max
+#     0.8 ms and (prescribed valve) at the default 0.7 ms;
+#   a full beat (0-0.8 s, prescribed valve): fixed BDF1 at 5e-4 s against adaptive BDF2
+#     (dt max 1, 0.8 and 0.7 ms),
 #     for TAWSS and OSI (pulmo-post), and fixed BDF1 at 2.5e-4 s, the 5e-4 s reference's own
 #     time error.
 # Fields at the same output times in every run (output/interval = 0.01 s), so that
@@ -74,20 +75,27 @@ for part in ${ADAPTIVE_PARTS:-systole beat}; do
       [ $valve = full-fsi ] && floor=(--set "time/dt min=$(grep -A3 'subsection time' "${systole_prm[1]}" |
         sed -n 's/.*time step *= *//p')")
       run "systole-$valve-fixed" systole_prm "${window[@]}" --set valve/motion=$valve
-      # BDF1 and BDF2 with steps of at most 1 ms, then BDF2 at the default cap of 0.8 ms (its
+      # BDF1 and BDF2 with steps of at most 1 ms, then BDF2 at 0.8 ms (its
       # error is about 1 % on the peaks at 1 ms, and falls as dt^2).
       run "systole-$valve-adaptive-bdf1" systole_prm "${window[@]}" --set valve/motion=$valve "${adaptive[@]}" \
         "${floor[@]}" --set "time/dt max=1e-3"
       run "systole-$valve-adaptive-bdf2" systole_prm "${window[@]}" --set valve/motion=$valve "${adaptive[@]}" \
         "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=1e-3"
       run "systole-$valve-adaptive-bdf2-dtmax8e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
-        "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2
+        "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=8e-4"
+      # 0.7 ms, the default cap (0.8 ms left the beat's OSI 0.021 from the fixed beat's, below).
+      if [ $valve = instantaneous ]; then
+        run "systole-$valve-adaptive-bdf2-dtmax7e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
+          "${adaptive[@]}" --set time/scheme=bdf2 --set "time/dt max=7e-4"
+      fi
     done
   else
     # tau_M's time scale as the adaptive run's (its first step, the thesis's 1e-4 s): the same
     # stabilised operator, so that the difference is the time error's.
     run beat-fixed-5e-4 beat_prm --set "time/time step=5e-4" --set "stabilisation/tau time step=1e-4"
     run beat-adaptive-bdf2 beat_prm "${adaptive[@]}" --set time/scheme=bdf2 --set "time/dt max=1e-3"
+    run beat-adaptive-bdf2-dtmax8e-4 beat_prm "${adaptive[@]}" --set time/scheme=bdf2 --set "time/dt max=8e-4"
+    run beat-adaptive-bdf2-dtmax7e-4 beat_prm "${adaptive[@]}" --set time/scheme=bdf2 --set "time/dt max=7e-4"
     # The reference's own time error (BDF1 is first order): the fixed beat at half its step.
     run beat-fixed-2.5e-4 beat_prm --set "time/time step=2.5e-4" --set "stabilisation/tau time step=1e-4"
   fi
