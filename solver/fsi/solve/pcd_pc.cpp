@@ -52,13 +52,18 @@ PressureConvectionDiffusion::PressureConvectionDiffusion(const mesh::LocalMesh& 
   convection_diffusion_ = create_pressure_matrix();
   PULMO_PETSC(MatCreateVecs(laplacian_, &inverse_mass_, &work_a_));
   PULMO_PETSC(VecDuplicate(work_a_, &work_b_));
+  set_inverse_lumped_mass();
+  create_laplacian_solve();
+}
+
+void PressureConvectionDiffusion::set_inverse_lumped_mass() {
   // The lumped mass: row sums of M_p.
   PULMO_PETSC(VecSetLocalToGlobalMapping(inverse_mass_, mapping_));
   PULMO_PETSC(VecSet(inverse_mass_, 0.0));
   std::array<Vec3, nodes_per_hex> x, w;
   for (auto& v : w) v = Vec3::Zero();
-  for (const auto& cell : mesh.cells) {
-    for (int a = 0; a < 8; ++a) x[a] = mesh.points[cell[a]];
+  for (const auto& cell : mesh_.cells) {
+    for (int a = 0; a < 8; ++a) x[a] = mesh_.points[cell[a]];
     const auto e = kernels::pressure_element(x, w, nullptr, 1.0);
     PetscInt idx[8];
     PetscScalar row_sum[8] = {};
@@ -71,7 +76,10 @@ PressureConvectionDiffusion::PressureConvectionDiffusion(const mesh::LocalMesh& 
   PULMO_PETSC(VecAssemblyBegin(inverse_mass_));
   PULMO_PETSC(VecAssemblyEnd(inverse_mass_));
   PULMO_PETSC(VecReciprocal(inverse_mass_));
-  PULMO_PETSC(KSPCreate(dofs.comm(), &laplacian_solve_));
+}
+
+void PressureConvectionDiffusion::create_laplacian_solve() {
+  PULMO_PETSC(KSPCreate(PetscObjectComm(reinterpret_cast<PetscObject>(laplacian_)), &laplacian_solve_));
   PULMO_PETSC(KSPSetOptionsPrefix(laplacian_solve_, "pcd_laplacian_"));
   PULMO_PETSC(KSPSetType(laplacian_solve_, KSPPREONLY));
   PC pc = nullptr;

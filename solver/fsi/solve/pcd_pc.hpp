@@ -49,6 +49,8 @@ class PressureConvectionDiffusion {
  private:
   void mark_pressure_boundary(const dofs::DofMap& dofs, const bc::BoundaryConditions& bcs);
   Mat create_pressure_matrix() const;
+  void set_inverse_lumped_mass();  // inverse_mass_: 1 / the row sums of M_p
+  void create_laplacian_solve();   // one BoomerAMG V-cycle on A_p
   // Adds the element matrices combine(e) into m, the pressure boundaries' off-diagonal
   // couplings left out (their Dirichlet rows and columns).
   template <class Combine>
