@@ -6,7 +6,7 @@
 #   (Table 4.2 instants) and Full FSI, each as
 #     fixed   BDF1 at the parameter file's dt (1e-4 s at thesis resolution),
 #     adaptive BDF1 and BDF2 (the default tolerance, dt max 1 ms), and BDF2 at dt max
-#     0.8 ms and (prescribed valve) at the default 0.7 ms;
+#     0.8 ms and at the default 0.7 ms;
 #   a full beat (0-0.8 s, prescribed valve): fixed BDF1 at 5e-4 s against adaptive BDF2
 #     (dt max 1, 0.8 and 0.7 ms),
 #     for TAWSS and OSI (pulmo-post), and fixed BDF1 at 2.5e-4 s, the 5e-4 s reference's own
@@ -84,10 +84,8 @@ for part in ${ADAPTIVE_PARTS:-systole beat}; do
       run "systole-$valve-adaptive-bdf2-dtmax8e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
         "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=8e-4"
       # 0.7 ms, the default cap (0.8 ms left the beat's OSI 0.021 from the fixed beat's, below).
-      if [ $valve = instantaneous ]; then
-        run "systole-$valve-adaptive-bdf2-dtmax7e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
-          "${adaptive[@]}" --set time/scheme=bdf2 --set "time/dt max=7e-4"
-      fi
+      run "systole-$valve-adaptive-bdf2-dtmax7e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
+        "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=7e-4"
     done
   else
     # tau_M's time scale as the adaptive run's (its first step, the thesis's 1e-4 s): the same
