@@ -51,13 +51,7 @@ std::vector<std::unique_ptr<riis::ImmersedSurface>> disc() {
 }  // namespace
 
 TEST(FsiOptimisations, SameFieldsWithAndWithoutEverySpeedUp) {
-  PipeSpec spec;
-  spec.radius = 0.01;
-  spec.length = 0.04;
-  spec.core = 4;
-  spec.ring = 2;
-  spec.layers = 16;
-  const auto mesh = make_pipe(spec);
+  const auto mesh = make_pipe(valve_test_pipe());
   const std::string folder = scratch_folder("optimisations");
   const std::string table = folder + "/opening.csv";
   std::ofstream(table) << "t,c\n0,0\n0.004,0\n0.008,1\n1,1\n";

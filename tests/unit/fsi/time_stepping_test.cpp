@@ -44,16 +44,6 @@ std::vector<std::string> settings(double end_time) {
           "output/checkpoint every=100000"};
 }
 
-PipeSpec pipe() {
-  PipeSpec spec;
-  spec.radius = 0.01;
-  spec.length = 0.04;
-  spec.core = 4;
-  spec.ring = 2;
-  spec.layers = 16;
-  return spec;
-}
-
 std::vector<std::unique_ptr<riis::ImmersedSurface>> disc() {
   std::vector<std::unique_ptr<riis::ImmersedSurface>> v;
   v.push_back(std::make_unique<riis::FlatDisc>(Vec3(0, 0, 0.016), Vec3(0, 0, 1), 0.012, Vec3(0, 0, 0.006)));
@@ -79,7 +69,7 @@ double flow_at(const std::string& folder, double at) {
 }  // namespace
 
 TEST(TimeStepping, AdaptiveBdf2LandsOnEventsAndMatchesFineFixedSteps) {
-  const auto mesh = make_pipe(pipe());
+  const auto mesh = make_pipe(valve_test_pipe());
   const std::string folder = scratch_folder("time-stepping");
   const auto adaptive = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/adaptive", disc());
   const long steps = adaptive.summary["steps"].get<long>();
@@ -112,7 +102,7 @@ TEST(TimeStepping, AdaptiveBdf2LandsOnEventsAndMatchesFineFixedSteps) {
 }
 
 TEST(TimeStepping, AdaptiveBdf2RestartsExactly) {
-  const auto mesh = make_pipe(pipe());
+  const auto mesh = make_pipe(valve_test_pipe());
   const std::string folder = scratch_folder("time-stepping-restart");
   const auto whole = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/whole", disc());
   // The first part ends on the output time 0.015, where the whole run lands too.
@@ -136,7 +126,7 @@ TEST(TimeStepping, AnUnconvergedSolveIsARejectedStep) {
   // fewer iterations), so the run ends with every accepted step converged and the
   // rejections counted. (With the valve the step at its opening needs 51 iterations at any
   // dt: there a failed solve is the convergence policy's, at dt min.)
-  const auto mesh = make_pipe(pipe());
+  const auto mesh = make_pipe(valve_test_pipe());
   const std::string folder = scratch_folder("time-stepping-unconverged");
   const auto r = run_case(mesh, with(settings(t_end), with(adaptive_bdf2, {"linear solver/max iterations=40",
                                                                             "linear solver/fail on no convergence=true",

@@ -110,6 +110,16 @@ void write_vtu(const mesh::HexMesh& mesh, const std::string& path, const std::st
   write_volume_mesh(grid, path);
 }
 
+PipeSpec valve_test_pipe() {
+  PipeSpec s;
+  s.radius = 0.01;
+  s.length = 0.04;
+  s.core = 4;
+  s.ring = 2;
+  s.layers = 16;
+  return s;
+}
+
 mesh::HexMesh outlet_test_pipe() {
   PipeSpec s;
   s.radius = 0.01;

@@ -21,6 +21,9 @@ mesh::HexMesh make_pipe(const PipeSpec& spec);
 // The 10 mm x 40 mm pipe of the outlet and circulation-coupling tests: 8 x 8 core, 3 ring
 // cells, 12 layers (Poiseuille's resistance to 2 %, unit.fsi.outlets).
 mesh::HexMesh outlet_test_pipe();
+// The coarser 10 mm x 40 mm pipe of the valve-on-a-pipe tests (optimisations, time
+// stepping): 4 x 4 core, 2 ring layers, 16 layers along the axis.
+PipeSpec valve_test_pipe();
 // Writes the mesh as pulmo-fsi reads it (.vtu with CellEntityIds, BoundaryNames, LengthUnit).
 void write_vtu(const mesh::HexMesh& mesh, const std::string& path, const std::string& length_unit = "m",
                double scale = 1.0);
