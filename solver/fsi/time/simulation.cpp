@@ -600,7 +600,12 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
                                                    StepTimes& st, RunTotals& totals) {
   PULMO_PETSC(VecCopy(x_, x_prev_));
   prepare_bdf(step_order_);
-  if (run.extrapolate && have_older_) PULMO_PETSC(VecAXPBY(x_, -1.0, 2.0, x_older_));  // 2 x^n - x^(n-1)
+  if (run.extrapolate && have_older_) {
+    // The line through the last two solutions, at this step's end: x^{n-1} + r (x^{n-1} -
+    // x^{n-2}) with r = dt_n / dt_{n-1} (2 x^{n-1} - x^{n-2} at a fixed step, bitwise).
+    const double r = stepper_->history().empty() ? 1.0 : dt_ / stepper_->history().back();
+    PULMO_PETSC(VecAXPBY(x_, -r, 1.0 + r, x_older_));
+  }
   const double t1 = MPI_Wtime();
   auto sources = outlet_explicit_pressures();
   if (circulation_) {
@@ -633,8 +638,6 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
     }
   }
   totals.last_its = r.iterations;
-  if (run.extrapolate) PULMO_PETSC(VecCopy(x_prev_, x_older_));
-  have_older_ = run.extrapolate;
   if (r.preconditioner_rebuilt) {
     preconditioner_built(n, r.iterations);
     ++totals.pc_builds;
@@ -839,6 +842,10 @@ void Simulation::run_step(const RunSettings& run, const std::vector<std::string>
   last_error_ = error;
   dc_dt_before_ = before.dc_dt;
   accept_history();
+  // x^{n-1} for the next step's initial guess, once the step is accepted (a rejected
+  // attempt's retry extrapolates from the same two solutions as the attempt).
+  if (run.extrapolate) PULMO_PETSC(VecCopy(x_prev_, x_older_));
+  have_older_ = run.extrapolate;
   totals.dt_smallest = totals.steps_done ? std::min(totals.dt_smallest, dt_) : dt_;
   totals.dt_largest = std::max(totals.dt_largest, dt_);
   double t1 = MPI_Wtime();

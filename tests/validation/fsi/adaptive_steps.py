@@ -97,16 +97,25 @@ for valve in ("instantaneous", "full-fsi"):
         if os.path.exists(os.path.join(work, name, "summary.json")):
             f = figures(name)
             entry["adaptive_" + name[len(prefix):]] = {"figures": f, "against_fixed": compare(fixed, f)}
+    # Fixed runs with another setting beside the reference (systole-full-fsi-fixed-x1tol1e-2:
+    # the previous x1 tolerance): the reference's own error in that setting, no goal.
+    variants = sorted(d for d in os.listdir(work) if d.startswith(fixed_name + "-") and not d.endswith("-post")
+                      and os.path.exists(os.path.join(work, d, "summary.json")))
+    for name in variants:
+        f = figures(name)
+        entry["fixed_" + name[len(fixed_name) + 1:]] = {"figures": f, "against_fixed": compare(fixed, f)}
     result["systole"][valve] = entry
-    rows = [("fixed", fixed, None)] + [("adaptive " + k[len("adaptive_"):], v["figures"], v["against_fixed"])
+    rows = [("fixed", fixed, None)] + [(k.replace("_", " ", 1), v["figures"], v["against_fixed"])
                                        for k, v in entry.items() if k != "fixed"]
     for label, f, c in rows:
+        goal = "" if c is None else "(the reference's own error)" if label.startswith("fixed") else (
+            "met" if c["goal_met"] else "missed")
         rel = lambda k: "" if c is None or c.get(k) is None else " (%+.2f %%)" % (100 * c[k])
         table.append("| %s %s | %s | %d | %.0f | %s | %s | %s | %.1f%s | %.3f%s | %.0f%s | %.2f%s | %s | %.3f%s |" % (
             valve, label, f["commit"], f["steps"], f["wall_time_s"], "" if c is None else "%.3f" % c["wall_time_ratio"],
             fmt_t(f["opening_s"]), fmt_t(f["closing_s"]), 1e6 * f["peak_inflow_m3_s"], rel("peak_inflow_m3_rel"),
             f["peak_u_m_s"], rel("peak_u_m_rel"), f["peak_jump_Pa"], rel("peak_jump_rel"), f["peak_wss_Pa"],
-            rel("peak_wss_rel"), "" if c is None else ("met" if c["goal_met"] else "missed"), f["peak_u_open_m_s"],
+            rel("peak_wss_rel"), goal, f["peak_u_open_m_s"],
             rel("peak_u_open_m_rel")))
 
 def beat_difference(reference, run):

@@ -4,7 +4,9 @@
 # circulation/bc.csv), back to back on this machine:
 #   systole (the fsi stage's window, 0.15-0.55 s at thesis resolution), prescribed valve
 #   (Table 4.2 instants) and Full FSI, each as
-#     fixed   BDF1 at the parameter file's dt (1e-4 s at thesis resolution),
+#     fixed   BDF1 at the parameter file's dt (1e-4 s at thesis resolution; Full FSI also
+#             with the x1 solve's tolerance at 1e-2 instead of the thesis parameters' 1e-4,
+#             the reference's own solver error),
 #     adaptive BDF1 and BDF2 (the default tolerance, dt max 1 ms), and BDF2 at dt max
 #     0.8 ms and at the default 0.7 ms;
 #   a full beat (0-0.8 s, prescribed valve): fixed BDF1 at 5e-4 s against adaptive BDF2
@@ -75,6 +77,12 @@ for part in ${ADAPTIVE_PARTS:-systole beat}; do
       [ $valve = full-fsi ] && floor=(--set "time/dt min=$(grep -A3 'subsection time' "${systole_prm[1]}" |
         sed -n 's/.*time step *= *//p')")
       run "systole-$valve-fixed" systole_prm "${window[@]}" --set valve/motion=$valve
+      # Full FSI: the reference's own solver error, the fixed run with the x1 tolerance of
+      # the thesis parameters before 1e-4 (1e-2, the declared default).
+      if [ $valve = full-fsi ]; then
+        run "systole-$valve-fixed-x1tol1e-2" systole_prm "${window[@]}" --set valve/motion=$valve \
+          --set "valve/velocity solve tolerance=1e-2"
+      fi
       # BDF1 and BDF2 with steps of at most 1 ms, then BDF2 at 0.8 ms (its
       # error is about 1 % on the peaks at 1 ms, and falls as dt^2).
       run "systole-$valve-adaptive-bdf1" systole_prm "${window[@]}" --set valve/motion=$valve "${adaptive[@]}" \
