@@ -80,6 +80,9 @@ def wall_indices(run):
     return vtk_to_numpy(pd.GetArray("TAWSS")), vtk_to_numpy(pd.GetArray("OSI"))
 
 
+# Fixed-run variants that check the reference (adaptive_steps.sh): no goal of their own.
+REFERENCE_CHECKS = {"x1tol1e-2": "the reference's own solver error: x1 at 1e-2",
+                    "dt2e-4": "the reference's own time error: twice its step"}
 result = {"systole": {}, "beat": None}
 table = ["| run | commit | steps | wall [s] | wall ratio | opening [s] | closing [s] | peak inflow [mL/s] | "
          "peak |u| [m/s] | peak jump [Pa] | peak WSS [Pa] | goal | peak |u| valve open [m/s] |",
@@ -97,8 +100,8 @@ for valve in ("instantaneous", "full-fsi"):
         if os.path.exists(os.path.join(work, name, "summary.json")):
             f = figures(name)
             entry["adaptive_" + name[len(prefix):]] = {"figures": f, "against_fixed": compare(fixed, f)}
-    # Fixed runs with another setting beside the reference (systole-full-fsi-fixed-x1tol1e-2:
-    # the previous x1 tolerance): the reference's own error in that setting, no goal.
+    # Fixed runs with another setting beside the reference: checks of the reference itself
+    # (no goal) or other fixed steps (the same goal as the adaptive runs).
     variants = sorted(d for d in os.listdir(work) if d.startswith(fixed_name + "-") and not d.endswith("-post")
                       and os.path.exists(os.path.join(work, d, "summary.json")))
     for name in variants:
@@ -108,8 +111,8 @@ for valve in ("instantaneous", "full-fsi"):
     rows = [("fixed", fixed, None)] + [(k.replace("_", " ", 1), v["figures"], v["against_fixed"])
                                        for k, v in entry.items() if k != "fixed"]
     for label, f, c in rows:
-        goal = "" if c is None else "(the reference's own error)" if label.startswith("fixed") else (
-            "met" if c["goal_met"] else "missed")
+        check = REFERENCE_CHECKS.get(label[len("fixed "):]) if label.startswith("fixed ") else None
+        goal = "" if c is None else "(%s)" % check if check else "met" if c["goal_met"] else "missed"
         rel = lambda k: "" if c is None or c.get(k) is None else " (%+.2f %%)" % (100 * c[k])
         table.append("| %s %s | %s | %d | %.0f | %s | %s | %s | %.1f%s | %.3f%s | %.0f%s | %.2f%s | %s | %.3f%s |" % (
             valve, label, f["commit"], f["steps"], f["wall_time_s"], "" if c is None else "%.3f" % c["wall_time_ratio"],

@@ -6,7 +6,7 @@
 #   (Table 4.2 instants) and Full FSI, each as
 #     fixed   BDF1 at the parameter file's dt (1e-4 s at thesis resolution; Full FSI also
 #             with the x1 solve's tolerance at 1e-2 instead of the thesis parameters' 1e-4,
-#             the reference's own solver error),
+#             the reference's own solver error, and at 2e-4 s, its own time error),
 #     adaptive BDF1 and BDF2 (the default tolerance, dt max 1 ms), and BDF2 at dt max
 #     0.8 ms and at the default 0.7 ms;
 #   a full beat (0-0.8 s, prescribed valve): fixed BDF1 at 5e-4 s against adaptive BDF2
@@ -82,6 +82,19 @@ for part in ${ADAPTIVE_PARTS:-systole beat}; do
       if [ $valve = full-fsi ]; then
         run "systole-$valve-fixed-x1tol1e-2" systole_prm "${window[@]}" --set valve/motion=$valve \
           --set "valve/velocity solve tolerance=1e-2"
+        # and its own time error (BDF1 is first order): the fixed run at twice its step, tau_M
+        # at the reference's time scale (as the beat's reference below)
+        run "systole-$valve-fixed-dt2e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
+          --set "time/time step=2e-4" --set "stabilisation/tau time step=1e-4"
+        # fixed BDF2 at 0.5 ms, and adaptive BDF2 capped there: what the peaks need
+        run "systole-$valve-fixed-bdf2-5e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
+          --set time/scheme=bdf2 --set "time/time step=5e-4" --set "stabilisation/tau time step=1e-4"
+        run "systole-$valve-adaptive-bdf2-dtmax5e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
+          "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=5e-4"
+        # the default cap with a three times finer valve limit (|dc| <= 1/60 a step)
+        run "systole-$valve-adaptive-bdf2-dtmax7e-4-valve60" systole_prm "${window[@]}" --set valve/motion=$valve \
+          "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=7e-4" \
+          --set "time/steps per valve motion=60"
       fi
       # BDF1 and BDF2 with steps of at most 1 ms, then BDF2 at 0.8 ms (its
       # error is about 1 % on the peaks at 1 ms, and falls as dt^2).
