@@ -3,13 +3,14 @@
 #   make build       configure and build (Release) into build/
 #   make test        ctest labels unit, golden, mpi, e2e (under 30 minutes on 2 cores)
 #   make validate    ctest label validation: the long verification runs, each prints its figure
-#                    (budget: about 7 hours on 2 cores; Full FSI 17 min per case, Womersley 35 min
+#                    (budget: about 8 hours on 2 cores; Full FSI 17 min per case, Womersley 35 min
 #                    (64 sharing the cores), its inlet table 6 min, the events' time-step study
 #                    75 min (its 0.1 ms run about an hour), the held-out cases 12 min plus 30 for
 #                    patient-a at thesis resolution, the inlet treatments at thesis resolution
 #                    15 min, the outlets on the tree 15 min, the two-way coupling on patient-a
 #                    about 50 min: its 0.1 ms run 27 min, the adaptive steps against the fixed
-#                    step on patient-a at thesis resolution about 75 min)
+#                    step on patient-a at thesis resolution about 2.5 hours, its Full FSI part
+#                    80 min with two 0.1 ms runs of 21 min)
 #   make bench       benchmarks, report in tests/bench/report.md
 #   make demo        the whole pipeline on the synthetic patient-a, demo resolution
 #   make golden-update STAGE=surface CASE=tube   the only writer of golden expected files

@@ -8,7 +8,8 @@
 #             with the x1 solve's tolerance at 1e-2 instead of the thesis parameters' 1e-4,
 #             the reference's own solver error, and at 2e-4 s, its own time error),
 #     adaptive BDF1 and BDF2 (the default tolerance, dt max 1 ms), and BDF2 at dt max
-#     0.8 ms and at the default 0.7 ms;
+#     0.8 ms and at the default 0.7 ms; Full FSI also BDF2 at 0.5 ms (fixed, and adaptive
+#     capped there) and adaptive at 0.7 ms with 60 steps per valve motion;
 #   a full beat (0-0.8 s, prescribed valve): fixed BDF1 at 5e-4 s against adaptive BDF2
 #     (dt max 1, 0.8 and 0.7 ms),
 #     for TAWSS and OSI (pulmo-post), and fixed BDF1 at 2.5e-4 s, the 5e-4 s reference's own
