@@ -16,6 +16,7 @@
 
 #include "pipeline/errors.hpp"
 #include "pipeline/table.hpp"
+#include "support/disc_valve.hpp"
 #include "support/pipe_mesh.hpp"
 #include "support/run_case.hpp"
 
@@ -44,12 +45,6 @@ std::vector<std::string> settings(const std::string& coupling) {
           "output/checkpoint every=1000"};
 }
 
-std::vector<std::unique_ptr<riis::ImmersedSurface>> disc() {
-  std::vector<std::unique_ptr<riis::ImmersedSurface>> v;
-  v.push_back(std::make_unique<riis::FlatDisc>(Vec3(0, 0, 0.016), Vec3(0, 0, 1), 0.012, Vec3(0, 0, g_z)));
-  return v;
-}
-
 mesh::HexMesh pipe() {
   PipeSpec spec;
   spec.radius = pipe_radius;
@@ -65,7 +60,7 @@ mesh::HexMesh pipe() {
 TEST(FsiImplicitCoupling, ThePistonValveMovesWithTheFluid) {
   if (!riis::have_valve_library()) GTEST_SKIP() << "pulmo-fsi built without the valve library";
   const std::string folder = scratch_folder("implicit-coupling");
-  const auto implicit = run_case(pipe(), settings("implicit"), folder + "/implicit", disc());
+  const auto implicit = run_case(pipe(), settings("implicit"), folder + "/implicit", flat_disc_valve(g_z));
   const auto monitor = pulmo::read_csv(folder + "/implicit/monitor.csv");
   const auto& c = monitor.column("c");
   const auto& v = monitor.column("dc_dt");
@@ -90,7 +85,7 @@ TEST(FsiImplicitCoupling, ThePistonValveMovesWithTheFluid) {
   // up again, or jumps by more than half its range in one step), or the run stops.
   bool stopped = false;
   try {
-    run_case(pipe(), settings("explicit"), folder + "/explicit", disc());
+    run_case(pipe(), settings("explicit"), folder + "/explicit", flat_disc_valve(g_z));
   } catch (const std::runtime_error&) {
     stopped = true;
   }
@@ -119,7 +114,7 @@ TEST(FsiImplicitCoupling, TheOpenFractionScalesTheLeafletVelocity) {
   constexpr double f = 0.5;
   auto s = settings("implicit");
   s.push_back("valve/open fraction=0.5");
-  run_case(pipe(), s, folder + "/run", disc());
+  run_case(pipe(), s, folder + "/run", flat_disc_valve(g_z));
   const auto monitor = pulmo::read_csv(folder + "/run/monitor.csv");
   const auto& c = monitor.column("c");
   const auto& v = monitor.column("dc_dt");

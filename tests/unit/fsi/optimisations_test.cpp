@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "support/disc_valve.hpp"
 #include "support/pipe_mesh.hpp"
 #include "support/run_case.hpp"
 
@@ -42,12 +43,6 @@ std::vector<std::string> settings(const std::string& table) {
           "output/checkpoint every=5"};
 }
 
-std::vector<std::unique_ptr<riis::ImmersedSurface>> disc() {
-  std::vector<std::unique_ptr<riis::ImmersedSurface>> v;
-  v.push_back(std::make_unique<riis::FlatDisc>(Vec3(0, 0, 0.016), Vec3(0, 0, 1), 0.012, Vec3(0, 0, 0.006)));
-  return v;
-}
-
 }  // namespace
 
 TEST(FsiOptimisations, SameFieldsWithAndWithoutEverySpeedUp) {
@@ -60,8 +55,8 @@ TEST(FsiOptimisations, SameFieldsWithAndWithoutEverySpeedUp) {
   off.insert(off.end(), {"linear solver/preconditioner rebuild every=1", "linear solver/amg options=",
                          "linear solver/direct matrix insertion=false", "valve/band shortcuts=false",
                          "linear solver/extrapolated initial guess=false"});
-  const auto slow = run_case(mesh, off, folder + "/off", disc());
-  const auto fast = run_case(mesh, settings(table), folder + "/on", disc());
+  const auto slow = run_case(mesh, off, folder + "/off", flat_disc_valve());
+  const auto fast = run_case(mesh, settings(table), folder + "/on", flat_disc_valve());
 
   const long steps = slow.summary["steps"].get<long>();
   ASSERT_EQ(steps, 12);

@@ -17,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include "support/disc_valve.hpp"
 #include "support/pipe_mesh.hpp"
 #include "support/run_case.hpp"
 
@@ -44,12 +45,6 @@ std::vector<std::string> settings(double end_time) {
           "output/checkpoint every=100000"};
 }
 
-std::vector<std::unique_ptr<riis::ImmersedSurface>> disc() {
-  std::vector<std::unique_ptr<riis::ImmersedSurface>> v;
-  v.push_back(std::make_unique<riis::FlatDisc>(Vec3(0, 0, 0.016), Vec3(0, 0, 1), 0.012, Vec3(0, 0, 0.006)));
-  return v;
-}
-
 std::vector<std::string> with(std::vector<std::string> s, const std::vector<std::string>& more) {
   s.insert(s.end(), more.begin(), more.end());
   return s;
@@ -71,7 +66,7 @@ double flow_at(const std::string& folder, double at) {
 TEST(TimeStepping, AdaptiveBdf2LandsOnEventsAndMatchesFineFixedSteps) {
   const auto mesh = make_pipe(valve_test_pipe());
   const std::string folder = scratch_folder("time-stepping");
-  const auto adaptive = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/adaptive", disc());
+  const auto adaptive = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/adaptive", flat_disc_valve());
   const long steps = adaptive.summary["steps"].get<long>();
   const auto t = monitor_column(folder + "/adaptive", "t"), dt = monitor_column(folder + "/adaptive", "dt");
   // Lands: on the valve instants and every output time, exactly.
@@ -85,7 +80,7 @@ TEST(TimeStepping, AdaptiveBdf2LandsOnEventsAndMatchesFineFixedSteps) {
   const auto fixed = run_case(mesh,
                               with(settings(t_end), {"time/scheme=bdf2", fmt::format("time/time step={:.17g}", fine_dt),
                                                      "stabilisation/tau time step=2e-4"}),
-                              folder + "/fixed", disc());
+                              folder + "/fixed", flat_disc_valve());
   double peak = 0, worst = 0;
   for (double at = interval; at <= t_end + 1e-12; at += interval) {
     const double qa = flow_at(folder + "/adaptive", at), qf = flow_at(folder + "/fixed", at);
@@ -104,10 +99,10 @@ TEST(TimeStepping, AdaptiveBdf2LandsOnEventsAndMatchesFineFixedSteps) {
 TEST(TimeStepping, AdaptiveBdf2RestartsExactly) {
   const auto mesh = make_pipe(valve_test_pipe());
   const std::string folder = scratch_folder("time-stepping-restart");
-  const auto whole = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/whole", disc());
+  const auto whole = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/whole", flat_disc_valve());
   // The first part ends on the output time 0.015, where the whole run lands too.
-  run_case(mesh, with(settings(0.015), adaptive_bdf2), folder + "/first", disc());
-  const auto second = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/second", disc(), "", folder + "/first");
+  run_case(mesh, with(settings(0.015), adaptive_bdf2), folder + "/first", flat_disc_valve());
+  const auto second = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/second", flat_disc_valve(), "", folder + "/first");
   EXPECT_EQ(second.summary["steps"].get<long>(), whole.summary["steps"].get<long>());
   double scale = 0, diff = 0;
   for (size_t i = 0; i < whole.solution.size(); ++i) {

@@ -4,6 +4,12 @@
 
 namespace pulmo::fsi::testing {
 
+std::vector<std::unique_ptr<riis::ImmersedSurface>> flat_disc_valve(double g_z) {
+  std::vector<std::unique_ptr<riis::ImmersedSurface>> v;
+  v.push_back(std::make_unique<riis::FlatDisc>(Vec3(0, 0, 0.016), Vec3(0, 0, 1), 0.012, Vec3(0, 0, g_z)));
+  return v;
+}
+
 valve_geometry::ValveSurface three_sector_disc_valve(double radius, double z, int rings, int segments) {
   valve_geometry::ValveSurface s;
   s.source = "three-sector disc valve";

@@ -110,24 +110,20 @@ void write_vtu(const mesh::HexMesh& mesh, const std::string& path, const std::st
   write_volume_mesh(grid, path);
 }
 
-PipeSpec valve_test_pipe() {
+namespace {
+PipeSpec pipe_10_by_40_mm(int core, int ring, int layers) {
   PipeSpec s;
   s.radius = 0.01;
   s.length = 0.04;
-  s.core = 4;
-  s.ring = 2;
-  s.layers = 16;
+  s.core = core;
+  s.ring = ring;
+  s.layers = layers;
   return s;
 }
+}  // namespace
 
-mesh::HexMesh outlet_test_pipe() {
-  PipeSpec s;
-  s.radius = 0.01;
-  s.length = 0.04;
-  s.core = 8;
-  s.ring = 3;
-  s.layers = 12;
-  return make_pipe(s);
-}
+PipeSpec valve_test_pipe() { return pipe_10_by_40_mm(4, 2, 16); }
+
+mesh::HexMesh outlet_test_pipe() { return make_pipe(pipe_10_by_40_mm(8, 3, 12)); }
 
 }  // namespace pulmo::fsi::testing
