@@ -80,6 +80,12 @@ def wall_indices(run):
     return vtk_to_numpy(pd.GetArray("TAWSS")), vtk_to_numpy(pd.GetArray("OSI"))
 
 
+def finished_runs(prefix):
+    """The run folders under work whose name starts with prefix and that have a summary.json."""
+    return sorted(d for d in os.listdir(work) if d.startswith(prefix) and not d.endswith("-post")
+                  and os.path.exists(os.path.join(work, d, "summary.json")))
+
+
 # Fixed-run variants that check the reference (adaptive_steps.sh): no goal of their own.
 REFERENCE_CHECKS = {"x1tol1e-2": "the reference's own solver error: x1 at 1e-2",
                     "dt2e-4": "the reference's own time error: twice its step"}
@@ -96,15 +102,12 @@ for valve in ("instantaneous", "full-fsi"):
     entry = {"fixed": fixed}
     # adaptive-bdf1, adaptive-bdf2 and any variant beside them (adaptive-bdf2-dtmax8e-4, ...)
     prefix = "systole-%s-adaptive-" % valve
-    for name in sorted(d for d in os.listdir(work) if d.startswith(prefix) and not d.endswith("-post")):
-        if os.path.exists(os.path.join(work, name, "summary.json")):
-            f = figures(name)
-            entry["adaptive_" + name[len(prefix):]] = {"figures": f, "against_fixed": compare(fixed, f)}
+    for name in finished_runs(prefix):
+        f = figures(name)
+        entry["adaptive_" + name[len(prefix):]] = {"figures": f, "against_fixed": compare(fixed, f)}
     # Fixed runs with another setting beside the reference: checks of the reference itself
     # (no goal) or other fixed steps (the same goal as the adaptive runs).
-    variants = sorted(d for d in os.listdir(work) if d.startswith(fixed_name + "-") and not d.endswith("-post")
-                      and os.path.exists(os.path.join(work, d, "summary.json")))
-    for name in variants:
+    for name in finished_runs(fixed_name + "-"):
         f = figures(name)
         entry["fixed_" + name[len(fixed_name) + 1:]] = {"figures": f, "against_fixed": compare(fixed, f)}
     result["systole"][valve] = entry
@@ -143,8 +146,7 @@ def beat_row(label, run, d, goal):
         d["osi_mean_abs_difference"], 100 * d["osi_fraction_within_0.02"], d["wall_points"], goal)
 
 
-beat_runs = sorted(d for d in os.listdir(work) if d.startswith("beat-adaptive-") and not d.endswith("-post")
-                   and os.path.exists(os.path.join(work, d, "summary.json")))
+beat_runs = finished_runs("beat-adaptive-")
 if beat_runs and os.path.exists(os.path.join(work, "beat-fixed-5e-4", "summary.json")):
     summary = lambda name: json.load(open(os.path.join(work, name, "summary.json")))
     sf = summary("beat-fixed-5e-4")
