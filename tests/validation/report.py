@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """The validation report: the figures that `make validate`'s runs wrote (their JSON
 results in the build tree), gathered into tests/validation/report.json and report.md by one
-program (json module, never by hand). A result that is missing is listed as not run, with
-the ctest name that makes it. Standard library only.
+program (json module, never by hand). A result that is missing from the build tree is kept
+from OUT_DIR's previous report.json, marked as kept with the date it was written (a fresh
+build tree regenerates the results it reran and loses none); one in neither is listed as not
+run, with the ctest name that makes it. Standard library only.
 
   report.py BUILD_DIR OUT_DIR      (make validate runs it after the tests)
 """
@@ -217,21 +219,33 @@ def relative(value, prefixes):
     return value
 
 
+def previous_report():
+    p = os.path.join(out, "report.json")
+    return json.load(open(p)) if os.path.exists(p) else {"sources": {}, "results": {}}
+
+
 def main():
     results, made, lines = {}, {}, []
     top = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
     prefixes = [(os.path.abspath(build), "build"), (top + "/", "")]
+    before = previous_report()
     for key, test, path in SOURCES:
         data, when = load(path)
-        results[key] = data
         made[key] = {"ctest": test, "file": "build/tests/" + path, "written": when}
+        if data is None and before["results"].get(key) is not None:
+            data = before["results"][key]
+            made[key] = dict(before["sources"][key], kept=True)
+        results[key] = data
     lines += ["# Validation report", "",
               "Written by `tests/validation/report.py` from the results of `make validate`'s runs (the files under "
               "build/tests named below); regenerate with `make validate` (or `make validation-report` after the "
               "runs). Machine: %s, %d cores." % (platform.machine(), os.cpu_count() or 0), ""]
     lines += ["| result | ctest | written |", "|---|---|---|"]
     for key in made:
-        lines.append("| %s | %s | %s |" % (key, made[key]["ctest"], made[key]["written"] or "not run"))
+        written = made[key]["written"] or "not run"
+        if made[key].get("kept"):
+            written = "%s (not in this build tree: kept from the previous report.json)" % (written.split(" (")[0])
+        lines.append("| %s | %s | %s |" % (key, made[key]["ctest"], written))
     lines.append("")
     if results["full_fsi_patient_a"]:
         lines += section_full_fsi("Full FSI, patient-a (held out)", results["full_fsi_patient_a"]) + [""]
@@ -280,8 +294,8 @@ def main():
     json.dump(relative({"sources": made, "results": results}, prefixes), open(os.path.join(out, "report.json"), "w"),
               indent=1)
     open(os.path.join(out, "report.md"), "w").write(relative("\n".join(lines) + "\n", prefixes))
-    print("validation report: %s/report.md (%d of %d results present)" % (out, sum(v is not None for v in results.values()),
-                                                                           len(results)))
+    print("validation report: %s/report.md (%d of %d results present, %d of them kept from the previous report)" % (
+        out, sum(v is not None for v in results.values()), len(results), sum(bool(m.get("kept")) for m in made.values())))
 
 
 if __name__ == "__main__":

@@ -103,6 +103,7 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   if (motion_->implicit_coupling()) {
     b1_ = dofs_->create_ghosted_vector();
     x1_ = dofs_->create_ghosted_vector();
+    for (Vec& v : x1_back_) v = dofs_->create_ghosted_vector();
   }
   for (int k = 0; k < history_needed(); ++k) x_back_[k] = dofs_->create_ghosted_vector();
   if (stepper_->control().order == 2) {
@@ -223,6 +224,7 @@ Simulation::~Simulation() {
   VecDestroy(&x_older_);
   VecDestroy(&b1_);
   VecDestroy(&x1_);
+  for (Vec& v : x1_back_) VecDestroy(&v);
   for (Vec& v : x_back_) VecDestroy(&v);
   VecDestroy(&x_convecting_);
   VecDestroy(&x_history_);
@@ -409,6 +411,7 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(const riis::ValveS
   f.mass = integrals.mass;
   solve::LinearSolver::Result r1;
   r1.converged = true;
+  x1_solved_ = false;
   double history = before.dc_dt, a0 = 1;  // BDF1
   if (valve_second_order(before)) {
     const BdfCoefficients a = bdf_coefficients(2, dt_, stepper_->history().back());
@@ -421,6 +424,8 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(const riis::ValveS
     const double t0 = MPI_Wtime();
     system_->assemble_valve_velocity_rhs(step_convecting_, coefficients_, *band_, b1_);
     assembly_s += MPI_Wtime() - t0;
+    start_x1();
+    x1_solved_ = true;
     r1 = solver_->solve(system_->op(), system_->matrix(), b1_, x1_, false, prm_.get_real("valve/velocity solve tolerance"));
     system_->zero_dirichlet_rows(x1_);  // a loose solve need not leave them at b1's 0
     f.fluid_per_velocity = valve_integrals(x1_).fluid;
@@ -605,6 +610,14 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
     // x^{n-2}) with r = dt_n / dt_{n-1} (2 x^{n-1} - x^{n-2} at a fixed step, bitwise).
     const double r = stepper_->history().empty() ? 1.0 : dt_ / stepper_->history().back();
     PULMO_PETSC(VecAXPBY(x_, -r, 1.0 + r, x_older_));
+    // Implicit coupling: this solve is x0 (c' = 0 on the leaflets) and x = x0 + c' x1, so
+    // x0 starts from the line less the valve's share at the line's c' (with the last accepted
+    // x1): without it the start is off by c' x1, a few percent of x, and a moving step took
+    // five times the still step's iterations (26 against 5; 16 with it).
+    if (run.implicit && x1_steps_ > 0 && before.dc_dt != 0) {
+      const double dc_dt_line = before.dc_dt + r * (before.dc_dt - dc_dt_before_);
+      PULMO_PETSC(VecAXPY(x_, -dc_dt_line, x1_back_[0]));
+    }
   }
   const double t1 = MPI_Wtime();
   auto sources = outlet_explicit_pressures();
@@ -756,6 +769,7 @@ void Simulation::write_step_outputs(const RunSettings& run, long n, double t_pre
     pc_.force = true;  // a run restarted from here builds its preconditioner afresh: so do we
     have_older_ = false;  // and has no x^(n-1) for its first initial guess: nor do we
     if (x1_) PULMO_PETSC(VecSet(x1_, 0.0));  // nor the previous x1 (implicit coupling)
+    x1_steps_ = 0;
   }
 }
 
@@ -842,6 +856,7 @@ void Simulation::run_step(const RunSettings& run, const std::vector<std::string>
   last_error_ = error;
   dc_dt_before_ = before.dc_dt;
   accept_history();
+  if (run.implicit) accept_x1();
   // x^{n-1} for the next step's initial guess, once the step is accepted (a rejected
   // attempt's retry extrapolates from the same two solutions as the attempt).
   if (run.extrapolate) PULMO_PETSC(VecCopy(x_prev_, x_older_));
@@ -1027,6 +1042,27 @@ void Simulation::accept_history() {
   if (needed == 2) std::swap(x_back_[0], x_back_[1]);
   PULMO_PETSC(VecCopy(x_prev_, x_back_[0]));
   back_count_ = std::min(back_count_ + 1, needed);
+}
+
+void Simulation::accept_x1() {
+  if (!x1_solved_) {
+    x1_steps_ = 0;  // the valve stood still: the next motion starts from the last x1 as it is
+    return;
+  }
+  std::swap(x1_back_[0], x1_back_[1]);
+  PULMO_PETSC(VecCopy(x1_, x1_back_[0]));
+  x1_steps_ = std::min(x1_steps_ + 1, 2);
+}
+
+void Simulation::start_x1() {
+  // x1 moves with the leaflets' band: the line through the last two accepted x1 at this
+  // step's end (as x's guess) starts GMRES closer than the last x1 alone (a rejected
+  // attempt's retry starts from the same guess).
+  if (x1_steps_ == 0 || !prm_.get_bool("linear solver/extrapolated initial guess")) return;
+  PULMO_PETSC(VecCopy(x1_back_[0], x1_));
+  if (x1_steps_ < 2 || stepper_->history().empty()) return;
+  const double r = dt_ / stepper_->history().back();
+  PULMO_PETSC(VecAXPBY(x1_, -r, 1.0 + r, x1_back_[1]));
 }
 
 bool Simulation::finished() const {

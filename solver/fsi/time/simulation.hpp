@@ -130,6 +130,8 @@ class Simulation {
   // Counts the rejection and shrinks the next proposal (to at most `cap`).
   void reject_step(const std::string& why, double error, RunTotals& totals, double cap);
   void accept_history();  // x_back_ <- u^{n-1} after an accepted step
+  void accept_x1();       // x1_back_ <- x1 of the accepted step (implicit coupling)
+  void start_x1();        // x1's initial guess: the line through the last two accepted x1
   int history_needed() const;
   bool finished() const;
   bool is_last_step(long n, double t) const;
@@ -200,6 +202,11 @@ class Simulation {
   double last_error_ = 0;    // the last accepted step's error norm
   int step_order_ = 1;       // the BDF order of the step being solved
   Vec b1_ = nullptr, x1_ = nullptr;  // implicit coupling: A x1 = b1, the response to c' = 1
+  // x1 of the last two accepted steps, for x1's and x0's initial guesses; x1_steps_ of them
+  // valid (accepted steps in a row that solved x1, at most 2; 0 after a checkpoint).
+  std::array<Vec, 2> x1_back_{nullptr, nullptr};
+  int x1_steps_ = 0;
+  bool x1_solved_ = false;  // the step being solved solved x1
   double last_forcing_ = 0, last_fluid_per_velocity_ = 0;  // monitor (implicit coupling)
   int last_x1_iterations_ = 0;
   bool have_older_ = false;    // false on a run's first step and after a checkpoint

@@ -1,6 +1,8 @@
 """Adaptive time steps against fixed steps (adaptive_steps.sh): reads WORK/<run>/ and
 WORK/<run>-post/, compares each adaptive run with its fixed-step reference and writes
 WORK/adaptive-steps.json (json module) and a Markdown table on stdout.
+  adaptive_steps.py WORK [PREVIOUS_JSON]   (PREVIOUS_JSON: a part whose runs are not in
+  WORK, e.g. the beat, is kept from it: an adaptive-steps.json or the validation report.json)
 
 Systole (per valve mode): wall time and steps; the valve events (summary.json, from c(t));
 peak inflow (monitor.csv, max -Q_inlet), peak |u| (monitor.csv u_max), the maximum of the
@@ -89,15 +91,14 @@ def finished_runs(prefix):
 # Fixed-run variants that check the reference (adaptive_steps.sh): no goal of their own.
 REFERENCE_CHECKS = {"x1tol1e-2": "the reference's own solver error: x1 at 1e-2",
                     "dt2e-4": "the reference's own time error: twice its step"}
-result = {"systole": {}, "beat": None}
-table = ["| run | commit | steps | wall [s] | wall ratio | opening [s] | closing [s] | peak inflow [mL/s] | "
-         "peak |u| [m/s] | peak jump [Pa] | peak WSS [Pa] | goal | peak |u| valve open [m/s] |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 fmt_t = lambda v: "-" if v is None else "%.4f" % v
-for valve in ("instantaneous", "full-fsi"):
+
+
+def systole_entry(valve):
+    """The fixed run of one valve mode and every run beside it, or None without the fixed run."""
     fixed_name = "systole-%s-fixed" % valve
     if not os.path.exists(os.path.join(work, fixed_name, "summary.json")):
-        continue
+        return None
     fixed = figures(fixed_name)
     entry = {"fixed": fixed}
     # adaptive-bdf1, adaptive-bdf2 and any variant beside them (adaptive-bdf2-dtmax8e-4, ...)
@@ -110,19 +111,24 @@ for valve in ("instantaneous", "full-fsi"):
     for name in finished_runs(fixed_name + "-"):
         f = figures(name)
         entry["fixed_" + name[len(fixed_name) + 1:]] = {"figures": f, "against_fixed": compare(fixed, f)}
-    result["systole"][valve] = entry
-    rows = [("fixed", fixed, None)] + [(k.replace("_", " ", 1), v["figures"], v["against_fixed"])
-                                       for k, v in entry.items() if k != "fixed"]
+    return entry
+
+
+def systole_rows(valve, entry):
+    rows = [("fixed", entry["fixed"], None)] + [(k.replace("_", " ", 1), v["figures"], v["against_fixed"])
+                                                for k, v in entry.items() if k != "fixed"]
+    lines = []
     for label, f, c in rows:
         check = REFERENCE_CHECKS.get(label[len("fixed "):]) if label.startswith("fixed ") else None
         goal = "" if c is None else "(%s)" % check if check else "met" if c["goal_met"] else "missed"
         rel = lambda k: "" if c is None or c.get(k) is None else " (%+.2f %%)" % (100 * c[k])
-        table.append("| %s %s | %s | %d | %.0f | %s | %s | %s | %.1f%s | %.3f%s | %.0f%s | %.2f%s | %s | %.3f%s |" % (
+        lines.append("| %s %s | %s | %d | %.0f | %s | %s | %s | %.1f%s | %.3f%s | %.0f%s | %.2f%s | %s | %.3f%s |" % (
             valve, label, f["commit"], f["steps"], f["wall_time_s"], "" if c is None else "%.3f" % c["wall_time_ratio"],
             fmt_t(f["opening_s"]), fmt_t(f["closing_s"]), 1e6 * f["peak_inflow_m3_s"], rel("peak_inflow_m3_rel"),
             f["peak_u_m_s"], rel("peak_u_m_rel"), f["peak_jump_Pa"], rel("peak_jump_rel"), f["peak_wss_Pa"],
-            rel("peak_wss_rel"), goal, f["peak_u_open_m_s"],
-            rel("peak_u_open_m_rel")))
+            rel("peak_wss_rel"), goal, f["peak_u_open_m_s"], rel("peak_u_open_m_rel")))
+    return lines
+
 
 def beat_difference(reference, run):
     """TAWSS and OSI of `run` against `reference` at every wall point."""
@@ -146,36 +152,78 @@ def beat_row(label, run, d, goal):
         d["osi_mean_abs_difference"], 100 * d["osi_fraction_within_0.02"], d["wall_points"], goal)
 
 
-beat_runs = finished_runs("beat-adaptive-")
-if beat_runs and os.path.exists(os.path.join(work, "beat-fixed-5e-4", "summary.json")):
+def beat_entry():
+    """The adaptive beats against the fixed 5e-4 s beat (and its half step), or None."""
+    beat_runs = finished_runs("beat-adaptive-")
+    if not beat_runs or not os.path.exists(os.path.join(work, "beat-fixed-5e-4", "summary.json")):
+        return None
     summary = lambda name: json.load(open(os.path.join(work, name, "summary.json")))
     sf = summary("beat-fixed-5e-4")
-    half = os.path.exists(os.path.join(work, "beat-fixed-2.5e-4", "summary.json"))
-    result["beat"] = {"fixed_wall_time_s": sf["wall_time_s"], "fixed_steps": sf["steps"], "adaptive": {}}
-    table += ["", "| full beat | steps | wall [s] | TAWSS max diff | TAWSS mean diff | OSI max diff | OSI 99th percentile "
-                  "| OSI mean diff | points within 0.02 | goal |",
-              "|---|---|---|---|---|---|---|---|---|---|",
-              "| fixed 5e-4 s | %d | %.0f | | | | | | | |" % (sf["steps"], sf["wall_time_s"])]
+    beat = {"fixed_wall_time_s": sf["wall_time_s"], "fixed_steps": sf["steps"], "adaptive": {}}
     for name in beat_runs:
         sa = summary(name)
         d = beat_difference("beat-fixed-5e-4", name)
         d.update({"wall_time_s": sa["wall_time_s"], "steps": sa["steps"],
                   "goal_met": bool(d["tawss_max_rel_difference"] <= 0.05 and d["osi_max_abs_difference"] <= 0.02)})
-        result["beat"]["adaptive"][name] = d
-        table.append(beat_row("%s against fixed 5e-4 s" % name[len("beat-"):], sa, d,
-                              "met" if d["goal_met"] else "missed"))
+        beat["adaptive"][name] = d
     # The reference's own time error: the fixed BDF1 beat at half its step, where it exists.
-    if half:
+    if os.path.exists(os.path.join(work, "beat-fixed-2.5e-4", "summary.json")):
         sh = summary("beat-fixed-2.5e-4")
-        own = beat_difference("beat-fixed-2.5e-4", "beat-fixed-5e-4")
-        result["beat"]["fixed_2.5e-4"] = {"steps": sh["steps"], "wall_time_s": sh["wall_time_s"],
-                                          "fixed_5e-4_against_it": own}
-        table += ["| fixed 2.5e-4 s | %d | %.0f | | | | | | | |" % (sh["steps"], sh["wall_time_s"]),
-                  beat_row("fixed 5e-4 s against fixed 2.5e-4 s", sf, own, "")]
+        beat["fixed_2.5e-4"] = {"steps": sh["steps"], "wall_time_s": sh["wall_time_s"],
+                                "fixed_5e-4_against_it": beat_difference("beat-fixed-2.5e-4", "beat-fixed-5e-4")}
         for name in beat_runs:
-            d = beat_difference("beat-fixed-2.5e-4", name)
-            result["beat"]["adaptive"][name]["against_fixed_2.5e-4"] = d
-            table.append(beat_row("%s against fixed 2.5e-4 s" % name[len("beat-"):], summary(name), d, ""))
+            beat["adaptive"][name]["against_fixed_2.5e-4"] = beat_difference("beat-fixed-2.5e-4", name)
+    return beat
+
+
+def beat_rows(beat):
+    fixed = {"steps": beat["fixed_steps"], "wall_time_s": beat["fixed_wall_time_s"]}
+    lines = ["", "| full beat | steps | wall [s] | TAWSS max diff | TAWSS mean diff | OSI max diff | OSI 99th percentile "
+                 "| OSI mean diff | points within 0.02 | goal |",
+             "|---|---|---|---|---|---|---|---|---|---|",
+             "| fixed 5e-4 s | %d | %.0f | | | | | | | |" % (fixed["steps"], fixed["wall_time_s"])]
+    for name, d in beat["adaptive"].items():
+        lines.append(beat_row("%s against fixed 5e-4 s" % name[len("beat-"):], d, d, "met" if d["goal_met"] else "missed"))
+    half = beat.get("fixed_2.5e-4")
+    if half:
+        lines += ["| fixed 2.5e-4 s | %d | %.0f | | | | | | | |" % (half["steps"], half["wall_time_s"]),
+                  beat_row("fixed 5e-4 s against fixed 2.5e-4 s", fixed, half["fixed_5e-4_against_it"], "")]
+        for name, d in beat["adaptive"].items():
+            lines.append(beat_row("%s against fixed 2.5e-4 s" % name[len("beat-"):], d, d["against_fixed_2.5e-4"], ""))
+    return lines
+
+
+def previous_result(path):
+    """A previous adaptive-steps result: its own JSON, or the validation report.json holding it."""
+    if not path or not os.path.exists(path):
+        return {}
+    data = json.load(open(path))
+    return (data.get("results", {}).get("adaptive_steps") if "results" in data else data) or {}
+
+
+# Parts without their runs in work (a build tree that reran only some) are kept from the
+# previous result (adaptive_steps.sh passes the validation report's), and say so.
+before = previous_result(sys.argv[2] if len(sys.argv) > 2 else None)
+result = {"systole": {}, "beat": beat_entry(), "kept": []}
+for valve in ("instantaneous", "full-fsi"):
+    entry = systole_entry(valve)
+    if entry is None and valve in before.get("systole", {}):
+        entry = before["systole"][valve]
+        result["kept"].append("systole " + valve)
+    if entry is not None:
+        result["systole"][valve] = entry
+if result["beat"] is None and before.get("beat"):
+    result["beat"] = before["beat"]
+    result["kept"].append("beat")
+table = ["| run | commit | steps | wall [s] | wall ratio | opening [s] | closing [s] | peak inflow [mL/s] | "
+         "peak |u| [m/s] | peak jump [Pa] | peak WSS [Pa] | goal | peak |u| valve open [m/s] |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+for valve, entry in result["systole"].items():
+    table += systole_rows(valve, entry)
+if result["beat"]:
+    table += beat_rows(result["beat"])
+if result["kept"]:
+    table += ["", "Kept from the previous report (their runs are not in this build tree): %s." % ", ".join(result["kept"])]
 with open(os.path.join(work, "load.txt")) as f:
     result["load_before"] = f.read().strip()
 result["table"] = table

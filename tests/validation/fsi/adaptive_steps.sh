@@ -9,7 +9,8 @@
 #             the reference's own solver error, and at 2e-4 s, its own time error),
 #     adaptive BDF1 and BDF2 (the default tolerance, dt max 1 ms), and BDF2 at dt max
 #     0.8 ms and at the default 0.7 ms; Full FSI also BDF2 at 0.5 ms (fixed, and adaptive
-#     capped there) and adaptive at 0.7 ms with 60 steps per valve motion;
+#     capped there), adaptive capped at 0.6 ms, and at 0.7 ms with 60 steps per valve
+#     motion;
 #   a full beat (0-0.8 s, prescribed valve): fixed BDF1 at 5e-4 s against adaptive BDF2
 #     (dt max 1, 0.8 and 0.7 ms),
 #     for TAWSS and OSI (pulmo-post), and fixed BDF1 at 2.5e-4 s, the 5e-4 s reference's own
@@ -21,10 +22,12 @@
 # WORK/adaptive-steps.json and a Markdown table.
 # Usage: adaptive_steps.sh BUILD_DIR CASE [RES]   Exit 77 (skipped) without the inputs.
 # Environment: FSI_RANKS (default 2), ADAPTIVE_TOL (default the parameter's), ADAPTIVE_PARTS
-# (default "systole beat"), ADAPTIVE_WINDOW="t0 t1" (default the fsi stage's),
+# (default "systole beat"), ADAPTIVE_VALVES (the systole's valve modes; default
+# "instantaneous full-fsi"), ADAPTIVE_WINDOW="t0 t1" (default the fsi stage's),
 # ADAPTIVE_PRM_RES (the parameter files' resolution; default RES: e.g. thesis parameters on
 # the demo mesh for a quick look), ADAPTIVE_REUSE=1 (keep the runs that have their
-# summary.json and post.json: only the missing ones run).
+# summary.json and post.json: only the missing ones run). A part not run here (its fixed run
+# absent from WORK) is kept from tests/validation/report.json's previous result, marked kept.
 set -euo pipefail
 build=$(cd "$1" && pwd) case=$2 res=${3:-thesis}
 src=$(cd "$(dirname "$0")/../../.." && pwd)
@@ -70,7 +73,7 @@ run() {  # run NAME PRM_ARRAY_NAME [pulmo-fsi options...]
 adaptive=(--set time/adaptive=true "${tol[@]}")
 for part in ${ADAPTIVE_PARTS:-systole beat}; do
   if [ "$part" = systole ]; then
-    for valve in instantaneous full-fsi; do
+    for valve in ${ADAPTIVE_VALVES:-instantaneous full-fsi}; do
       # Full FSI: steps no shorter than the fixed run's (the implicit valve coupling goes
       # unstable below about 1e-5 s, the added-mass limit of a light valve; measured on the
       # demo mesh), so the adaptive steps only coarsen there.
@@ -78,25 +81,20 @@ for part in ${ADAPTIVE_PARTS:-systole beat}; do
       [ $valve = full-fsi ] && floor=(--set "time/dt min=$(grep -A3 'subsection time' "${systole_prm[1]}" |
         sed -n 's/.*time step *= *//p')")
       run "systole-$valve-fixed" systole_prm "${window[@]}" --set valve/motion=$valve
-      # Full FSI: the reference's own solver error, the fixed run with the x1 tolerance of
-      # the thesis parameters before 1e-4 (1e-2, the declared default).
+      # The runs that decide the default cap first (a shortened session still has them):
+      # Full FSI adaptive BDF2 capped at 0.5 and 0.6 ms (what the peaks need), then both
+      # valves at 0.7 ms, the default cap (0.8 ms left the beat's OSI 0.021 from the fixed
+      # beat's, below), and fixed BDF2 at 0.5 ms.
       if [ $valve = full-fsi ]; then
-        run "systole-$valve-fixed-x1tol1e-2" systole_prm "${window[@]}" --set valve/motion=$valve \
-          --set "valve/velocity solve tolerance=1e-2"
-        # and its own time error (BDF1 is first order): the fixed run at twice its step, tau_M
-        # at the reference's time scale (as the beat's reference below)
-        run "systole-$valve-fixed-dt2e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
-          --set "time/time step=2e-4" --set "stabilisation/tau time step=1e-4"
-        # fixed BDF2 at 0.5 ms, and adaptive BDF2 capped there: what the peaks need
-        run "systole-$valve-fixed-bdf2-5e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
-          --set time/scheme=bdf2 --set "time/time step=5e-4" --set "stabilisation/tau time step=1e-4"
-        run "systole-$valve-adaptive-bdf2-dtmax5e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
-          "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=5e-4"
-        # the default cap with a three times finer valve limit (|dc| <= 1/60 a step)
-        run "systole-$valve-adaptive-bdf2-dtmax7e-4-valve60" systole_prm "${window[@]}" --set valve/motion=$valve \
-          "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=7e-4" \
-          --set "time/steps per valve motion=60"
+        for cap in 5e-4 6e-4; do
+          run "systole-$valve-adaptive-bdf2-dtmax$cap" systole_prm "${window[@]}" --set valve/motion=$valve \
+            "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=$cap"
+        done
       fi
+      run "systole-$valve-adaptive-bdf2-dtmax7e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
+        "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=7e-4"
+      [ $valve = full-fsi ] && run "systole-$valve-fixed-bdf2-5e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
+        --set time/scheme=bdf2 --set "time/time step=5e-4" --set "stabilisation/tau time step=1e-4"
       # BDF1 and BDF2 with steps of at most 1 ms, then BDF2 at 0.8 ms (its
       # error is about 1 % on the peaks at 1 ms, and falls as dt^2).
       run "systole-$valve-adaptive-bdf1" systole_prm "${window[@]}" --set valve/motion=$valve "${adaptive[@]}" \
@@ -105,9 +103,20 @@ for part in ${ADAPTIVE_PARTS:-systole beat}; do
         "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=1e-3"
       run "systole-$valve-adaptive-bdf2-dtmax8e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
         "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=8e-4"
-      # 0.7 ms, the default cap (0.8 ms left the beat's OSI 0.021 from the fixed beat's, below).
-      run "systole-$valve-adaptive-bdf2-dtmax7e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
-        "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=7e-4"
+      if [ $valve = full-fsi ]; then
+        # the default cap with a three times finer valve limit (|dc| <= 1/60 a step)
+        run "systole-$valve-adaptive-bdf2-dtmax7e-4-valve60" systole_prm "${window[@]}" --set valve/motion=$valve \
+          "${adaptive[@]}" "${floor[@]}" --set time/scheme=bdf2 --set "time/dt max=7e-4" \
+          --set "time/steps per valve motion=60"
+        # The reference's own solver error: the fixed run with the x1 tolerance of the thesis
+        # parameters before 1e-4 (1e-2, the declared default),
+        run "systole-$valve-fixed-x1tol1e-2" systole_prm "${window[@]}" --set valve/motion=$valve \
+          --set "valve/velocity solve tolerance=1e-2"
+        # and its own time error (BDF1 is first order): the fixed run at twice its step, tau_M
+        # at the reference's time scale (as the beat's reference below)
+        run "systole-$valve-fixed-dt2e-4" systole_prm "${window[@]}" --set valve/motion=$valve \
+          --set "time/time step=2e-4" --set "stabilisation/tau time step=1e-4"
+      fi
     done
   else
     # tau_M's time scale as the adaptive run's (its first step, the thesis's 1e-4 s): the same
@@ -120,4 +129,4 @@ for part in ${ADAPTIVE_PARTS:-systole beat}; do
     run beat-fixed-2.5e-4 beat_prm --set "time/time step=2.5e-4" --set "stabilisation/tau time step=1e-4"
   fi
 done
-/usr/bin/python3 "$src/tests/validation/fsi/adaptive_steps.py" "$work"
+/usr/bin/python3 "$src/tests/validation/fsi/adaptive_steps.py" "$work" "$src/tests/validation/report.json"
