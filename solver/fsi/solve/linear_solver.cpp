@@ -57,7 +57,9 @@ void declare_parameters(Parameters& prm) {
                "start GMRES from the line through x^n and x^(n-1) at the new time (2 x^n - x^(n-1) at a fixed "
                "step; x^n + dt_(n+1)/dt_n (x^n - x^(n-1)) with adaptive steps) instead of x^n: GMRES's "
                "tolerance is relative to the right-hand side, so a closer start needs fewer iterations for the same accuracy; the first "
-               "step of a run and the step after a checkpoint start from x^n (so a restart repeats it)")
+               "step of a run and the step after a checkpoint start from x^n (so a restart repeats it); with "
+               "the implicit valve coupling x0 starts from the line less c' x1 and x1 from the line through "
+               "the last two x1")
       .boolean("linear solver/direct matrix insertion", true,
                "add element matrices straight into PETSc's CSR arrays at positions found once (the pattern is "
                "fixed); false: MatSetValuesBlockedLocal for every cell (same values, slower)")

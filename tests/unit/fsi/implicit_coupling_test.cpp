@@ -127,3 +127,60 @@ TEST(FsiImplicitCoupling, TheOpenFractionScalesTheLeafletVelocity) {
   }
   EXPECT_GE(moving, 10);
 }
+
+// The initial guesses of the implicit coupling ('linear solver/extrapolated initial guess'):
+// x0 from the extrapolated solution less c' x1, x1 from the line through the last two x1.
+// They save iterations while the piston moves (measured: x0 24.9 against 37.6 a step, x1
+// 19.5 against 22.5; both solves at 1e-10, so the solutions are the same to the tolerance:
+// c within 1e-6, measured 4e-12), and a run stopped while the valve moves and
+// restarted from its checkpoint repeats the run that wrote the same checkpoint without
+// stopping (a checkpoint forgets the guesses in both).
+TEST(FsiImplicitCoupling, TheInitialGuessesSaveIterationsAndRestartExactly) {
+  if (!riis::have_valve_library()) GTEST_SKIP() << "pulmo-fsi built without the valve library";
+  const std::string folder = scratch_folder("implicit-coupling-guesses");
+  auto s = settings("implicit");
+  s.insert(s.end(), {"valve/velocity solve tolerance=1e-10", "linear solver/preconditioner rebuild every=1",
+                     "output/checkpoint every=10"});
+  auto plain = s;
+  plain.push_back("linear solver/extrapolated initial guess=false");
+  const auto guessed = run_case(pipe(), s, folder + "/guessed", flat_disc_valve(g_z));
+  run_case(pipe(), plain, folder + "/plain", flat_disc_valve(g_z));
+  const auto monitor_g = pulmo::read_csv(folder + "/guessed/monitor.csv");
+  const auto monitor_p = pulmo::read_csv(folder + "/plain/monitor.csv");
+  const auto& c = monitor_g.column("c");
+  double its_g = 0, its_p = 0, x1_g = 0, x1_p = 0, c_gap = 0;
+  int moving = 0;
+  for (size_t n = 0; n < c.size(); ++n) {
+    c_gap = std::max(c_gap, std::abs(c[n] - monitor_p.column("c")[n]));
+    if (monitor_g.column("dc_dt")[n] == 0 || n == 0 || monitor_g.column("dc_dt")[n - 1] == 0) continue;
+    ++moving;  // a moving step after a moving step: both guesses apply
+    its_g += monitor_g.column("krylov_its")[n];
+    its_p += monitor_p.column("krylov_its")[n];
+    x1_g += monitor_g.column("x1_its")[n];
+    x1_p += monitor_p.column("x1_its")[n];
+  }
+  std::printf("%d moving steps: x0 %.1f against %.1f GMRES iterations a step, x1 %.1f against %.1f; c within %.2g\n",
+              moving, its_g / moving, its_p / moving, x1_g / moving, x1_p / moving, c_gap);
+  EXPECT_GE(moving, 5);
+  EXPECT_LT(its_g, 0.8 * its_p) << "x0's guess saves no iterations";  // measured 0.66
+  EXPECT_LT(x1_g, 0.95 * x1_p) << "x1's guess saves no iterations";  // measured 0.87 (0.78 on patient-a at 1e-4)
+  EXPECT_LT(c_gap, 1e-6);
+
+  // Stopped at 0.01 s (step 10, its checkpoint), while the piston moves, and restarted.
+  auto first = s;
+  first.push_back("time/end time=0.01");
+  run_case(pipe(), first, folder + "/first", flat_disc_valve(g_z));
+  const auto second = run_case(pipe(), s, folder + "/second", flat_disc_valve(g_z), "", folder + "/first");
+  const auto& t = monitor_g.column("t");
+  const size_t at = std::find_if(t.begin(), t.end(), [](double v) { return std::abs(v - 0.01) < 1e-9; }) - t.begin();
+  ASSERT_LT(at, t.size());
+  EXPECT_GT(c[at], 0.0);
+  EXPECT_LT(c[at], 1.0) << "the valve does not move at the restart";
+  double scale = 0, diff = 0;
+  for (size_t i = 0; i < guessed.solution.size(); ++i) {
+    scale = std::max(scale, std::abs(guessed.solution[i]));
+    diff = std::max(diff, std::abs(second.solution[i] - guessed.solution[i]));
+  }
+  std::printf("restart at t = 0.01 s (c = %.4f): max |restarted - whole| / max |whole| = %.3g\n", c[at], diff / scale);
+  EXPECT_LE(diff / scale, 1e-13);
+}
