@@ -244,7 +244,7 @@ def main():
     for key in made:
         written = made[key]["written"] or "not run"
         if made[key].get("kept"):
-            written = "%s (not in this build tree: kept from the previous report.json)" % (written.split(" (")[0])
+            written = "%s (not in this build tree: kept from the previous report.json)" % written
         lines.append("| %s | %s | %s |" % (key, made[key]["ctest"], written))
     lines.append("")
     if results["full_fsi_patient_a"]:
