@@ -424,7 +424,6 @@ solve::LinearSolver::Result Simulation::couple_valve_velocity(const riis::ValveS
     const double t0 = MPI_Wtime();
     system_->assemble_valve_velocity_rhs(step_convecting_, coefficients_, *band_, b1_);
     assembly_s += MPI_Wtime() - t0;
-    start_x1();
     x1_solved_ = true;
     r1 = solver_->solve(system_->op(), system_->matrix(), b1_, x1_, false, prm_.get_real("valve/velocity solve tolerance"));
     system_->zero_dirichlet_rows(x1_);  // a loose solve need not leave them at b1's 0
@@ -618,6 +617,7 @@ solve::LinearSolver::Result Simulation::solve_fluid(const RunSettings& run, long
       const double dc_dt_line = before.dc_dt + r * (before.dc_dt - dc_dt_before_);
       PULMO_PETSC(VecAXPY(x_, -dc_dt_line, x1_back_[0]));
     }
+    if (run.implicit) start_x1(r);
   }
   const double t1 = MPI_Wtime();
   auto sources = outlet_explicit_pressures();
@@ -1054,15 +1054,13 @@ void Simulation::accept_x1() {
   x1_steps_ = std::min(x1_steps_ + 1, 2);
 }
 
-void Simulation::start_x1() {
+void Simulation::start_x1(double r) {
   // x1 moves with the leaflets' band: the line through the last two accepted x1 at this
-  // step's end (as x's guess) starts GMRES closer than the last x1 alone (a rejected
+  // step's end (x's ratio r) starts GMRES closer than the last x1 alone (a rejected
   // attempt's retry starts from the same guess).
-  if (x1_steps_ == 0 || !prm_.get_bool("linear solver/extrapolated initial guess")) return;
+  if (x1_steps_ == 0) return;
   PULMO_PETSC(VecCopy(x1_back_[0], x1_));
-  if (x1_steps_ < 2 || stepper_->history().empty()) return;
-  const double r = dt_ / stepper_->history().back();
-  PULMO_PETSC(VecAXPBY(x1_, -r, 1.0 + r, x1_back_[1]));
+  if (x1_steps_ == 2) PULMO_PETSC(VecAXPBY(x1_, -r, 1.0 + r, x1_back_[1]));
 }
 
 bool Simulation::finished() const {

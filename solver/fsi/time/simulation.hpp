@@ -131,7 +131,7 @@ class Simulation {
   void reject_step(const std::string& why, double error, RunTotals& totals, double cap);
   void accept_history();  // x_back_ <- u^{n-1} after an accepted step
   void accept_x1();       // x1_back_ <- x1 of the accepted step (implicit coupling)
-  void start_x1();        // x1's initial guess: the line through the last two accepted x1
+  void start_x1(double r);  // x1's initial guess: the line through the last two accepted x1
   int history_needed() const;
   bool finished() const;
   bool is_last_step(long n, double t) const;

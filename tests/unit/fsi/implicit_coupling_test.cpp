@@ -148,11 +148,12 @@ TEST(FsiImplicitCoupling, TheInitialGuessesSaveIterationsAndRestartExactly) {
   const auto monitor_g = pulmo::read_csv(folder + "/guessed/monitor.csv");
   const auto monitor_p = pulmo::read_csv(folder + "/plain/monitor.csv");
   const auto& c = monitor_g.column("c");
+  const auto& dc_dt = monitor_g.column("dc_dt");
   double its_g = 0, its_p = 0, x1_g = 0, x1_p = 0, c_gap = 0;
   int moving = 0;
   for (size_t n = 0; n < c.size(); ++n) {
     c_gap = std::max(c_gap, std::abs(c[n] - monitor_p.column("c")[n]));
-    if (monitor_g.column("dc_dt")[n] == 0 || n == 0 || monitor_g.column("dc_dt")[n - 1] == 0) continue;
+    if (n == 0 || dc_dt[n] == 0 || dc_dt[n - 1] == 0) continue;
     ++moving;  // a moving step after a moving step: both guesses apply
     its_g += monitor_g.column("krylov_its")[n];
     its_p += monitor_p.column("krylov_its")[n];
