@@ -32,6 +32,10 @@ void declare_fsi_parameters(Parameters& prm) {
             "from the fixed 0.1 ms run, 0.8 and 0.7 ms 0.3 and 0.1 %, and a beat's OSI 0.063, 0.021 and 0.014 from "
             "the fixed 0.5 ms beat's: tests/validation/report.md)",
             1e-9, 10.0)
+      .real("time/courant number", 0.0, "",
+            "adaptive: the largest Courant number max |u| dt / h of a step, from the last step's velocity at each "
+            "node and the shortest edge there; 0: no such limit",
+            0.0)
       .real("time/tolerance", 2e-3, "",
             "adaptive: the velocity's local error per step (root mean square over the nodes), relative to the step's "
             "largest |u|",

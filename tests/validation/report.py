@@ -39,6 +39,8 @@ SOURCES = [
     ("two_way", "validation.coupling.two_way", "coupling-validation/patient-a/two-way.json"),
     ("adaptive_steps", "validation.fsi.adaptive_steps.patient-a.thesis",
      "fsi-validation/adaptive-patient-a-thesis/adaptive-steps.json"),
+    ("adaptive_steps_held_out", "validation.fsi.adaptive_steps.patient-b.thesis",
+     "fsi-validation/adaptive-patient-b-thesis/adaptive-steps.json"),
 ]
 
 
@@ -269,6 +271,9 @@ def main():
     if results["adaptive_steps"]:
         lines += ["### Adaptive time steps against the fixed step, patient-a at thesis resolution (adaptive_steps.py)",
                   ""] + results["adaptive_steps"]["table"] + [""]
+    if results["adaptive_steps_held_out"]:
+        lines += ["### The Full FSI adaptive preset on a case it was not chosen on, patient-b at thesis resolution "
+                  "(adaptive_steps.py)", ""] + results["adaptive_steps_held_out"]["table"] + [""]
     if results["tree_split"]:
         lines += section_tree(results["tree_split"], results["tree_iterations"]) + [""]
     if results["many_outlets"]:

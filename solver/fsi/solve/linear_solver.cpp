@@ -111,12 +111,13 @@ void insert_petsc_options(const Parameters& prm, const std::string& command_line
   // The command line first: what it sets wins.
   for (const auto& [name, value] : parse_options(command_line_options))
     PULMO_PETSC(PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()));
-  // PETSc was initialised without arguments: -log_view from here must start the log.
+  for (const auto& [name, value] : parse_options(prm.get_text("linear solver/petsc options")))
+    insert_unless_set(name, value);
+  // PETSc was initialised without arguments: -log_view from here (the command line or the
+  // parameter) must start the log, or PetscFinalize fails on it.
   PetscBool log_view = PETSC_FALSE;
   PULMO_PETSC(PetscOptionsHasName(nullptr, nullptr, "-log_view", &log_view));
   if (log_view) PULMO_PETSC(PetscLogDefaultBegin());
-  for (const auto& [name, value] : parse_options(prm.get_text("linear solver/petsc options")))
-    insert_unless_set(name, value);
   insert_unless_set("-ksp_type", "gmres");
   insert_unless_set("-ksp_gmres_restart", std::to_string(prm.get_int("linear solver/gmres restart")));
   insert_unless_set("-ksp_max_it", std::to_string(prm.get_int("linear solver/max iterations")));

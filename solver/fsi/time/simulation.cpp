@@ -51,6 +51,24 @@ StepControl step_control(const Parameters& prm) {
   return c;
 }
 
+// Per owned node, the shortest edge of the local cells that share it [m] (a node whose
+// cells lie on another rank keeps that rank's view: the limit is a bound, not a value
+// the solution depends on beyond the steps it chooses).
+std::vector<double> shortest_edges(const mesh::LocalMesh& local) {
+  static constexpr int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
+                                       {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  std::vector<double> h(local.n_local(), std::numeric_limits<double>::infinity());
+  for (const auto& cell : local.cells)
+    for (const auto& e : edges) {
+      const LocalIndex a = cell[e[0]], b = cell[e[1]];
+      const double length = (local.points[a] - local.points[b]).norm();
+      h[a] = std::min(h[a], length);
+      h[b] = std::min(h[b], length);
+    }
+  h.resize(local.n_owned);
+  return h;
+}
+
 }  // namespace
 
 Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in)
@@ -80,6 +98,7 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   // 2. Partition and local view, dofs.
   const auto part = mesh::partition_cells(comm, mesh_);
   local_ = mesh::distribute(comm, mesh_, part);
+  if (prm.get_real("time/courant number") > 0) node_edge_ = shortest_edges(local_);
   dofs_ = std::make_unique<dofs::DofMap>(comm, local_);
   // 3. Valve.
   motion_ = std::make_unique<riis::ValveMotion>(prm);
@@ -912,11 +931,25 @@ double Simulation::step_limit(double t) const {
     while (dt > control.dt_min && std::abs(motion_->prescribed(t + dt) - motion_->prescribed(t)) > dc_max) dt *= 0.5;
     limit = std::min(limit, dt);
   }
+  limit = std::min(limit, courant_limit());
   // The boundary data: each signal changes by at most the given fraction of its range.
   const double fraction = prm_.get_real("time/boundary change per step");
   double dt = std::min({stepper_->proposal(), control.dt_max, limit, remaining});
   while (dt > control.dt_min && bcs_->signal_change(t, t + dt) > fraction) dt *= 0.7;
   return std::min(limit, dt);
+}
+
+double Simulation::courant_limit() const {
+  const double courant = prm_.get_real("time/courant number");
+  if (courant <= 0) return std::numeric_limits<double>::infinity();
+  const PetscScalar* x = nullptr;
+  PULMO_PETSC(VecGetArrayRead(x_, &x));
+  double rate = 0;  // max |u_i| / h_i [1/s]
+  for (LocalIndex l = 0; l < local_.n_owned; ++l)
+    rate = std::max(rate, Vec3(x[4 * l], x[4 * l + 1], x[4 * l + 2]).norm() / node_edge_[l]);
+  PULMO_PETSC(VecRestoreArrayRead(x_, &x));
+  rate = allreduce(comm_, rate, MPI_MAX);
+  return rate > 0 ? courant / rate : std::numeric_limits<double>::infinity();
 }
 
 std::vector<double> Simulation::landing_targets(double t) const {

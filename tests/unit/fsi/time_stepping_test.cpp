@@ -7,12 +7,14 @@
 //   - a run stopped at an output time and restarted from its checkpoint ends where the
 //     uninterrupted run ends (the dt sequence, the controller and u^{n-2}, u^{n-3} are in
 //     the checkpoint): difference 0 to round-off;
-//   - monitor.csv's dt column sums to the simulated time.
+//   - monitor.csv's dt column sums to the simulated time;
+//   - 'time/courant number' bounds every step's Courant number and restarts exactly.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numeric>
 
 #include <fmt/format.h>
@@ -134,4 +136,67 @@ TEST(TimeStepping, AnUnconvergedSolveIsARejectedStep) {
   EXPECT_GT(ts["rejected_steps"].get<long>(), 0);
   EXPECT_EQ(r.summary["unconverged_steps"].get<long>(), 0);
   EXPECT_TRUE(std::all_of(converged.begin(), converged.end(), [](double c) { return c == 1.0; }));
+}
+
+namespace {
+
+// The pipe's shortest and longest cell edge [m].
+std::pair<double, double> edge_range(const mesh::HexMesh& mesh) {
+  static constexpr int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
+                                       {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  double shortest = std::numeric_limits<double>::infinity(), longest = 0;
+  for (const auto& hex : mesh.hexes)
+    for (const auto& e : edges) {
+      const double h = (mesh.points[hex[e[0]]] - mesh.points[hex[e[1]]]).norm();
+      shortest = std::min(shortest, h);
+      longest = std::max(longest, h);
+    }
+  return {shortest, longest};
+}
+
+// Per step n >= 2: dt_n max|u^{n-1}| / h, the Courant number of step n on edges of length h
+// with the velocity its limit saw (the step before).
+std::vector<double> courant_numbers(const std::string& folder, double h) {
+  const auto dt = monitor_column(folder, "dt"), u = monitor_column(folder, "u_max");
+  std::vector<double> c;
+  for (size_t n = 1; n < dt.size(); ++n) c.push_back(dt[n] * u[n - 1] / h);
+  return c;
+}
+
+}  // namespace
+
+TEST(TimeStepping, TheCourantLimitBoundsEveryStepAndRestartsExactly) {
+  // 'time/courant number' C caps dt_n at C / max_i |u_i| / h_i (u of step n-1, h_i the
+  // shortest edge at node i), so every step has dt_n max|u| / h_max <= C, and a step the
+  // limit set has dt_n max|u| / h_min >= C. C: half the largest Courant number (on h_max)
+  // that the unlimited run reaches, so that the limit binds.
+  const auto mesh = make_pipe(valve_test_pipe());
+  const auto [h_min, h_max] = edge_range(mesh);
+  const std::string folder = scratch_folder("time-stepping-courant");
+  const auto free = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/free", flat_disc_valve());
+  const auto free_c = courant_numbers(folder + "/free", h_max);
+  const double courant = 0.5 * *std::max_element(free_c.begin(), free_c.end());
+  const auto limited_settings = with(with(settings(t_end), adaptive_bdf2), {fmt::format("time/courant number={:.17g}", courant)});
+  const auto limited = run_case(mesh, limited_settings, folder + "/limited", flat_disc_valve());
+  const auto on_h_max = courant_numbers(folder + "/limited", h_max), on_h_min = courant_numbers(folder + "/limited", h_min);
+  const long bound = std::count_if(on_h_min.begin(), on_h_min.end(), [&](double c) { return c >= courant * (1 - 1e-9); });
+  std::printf("Courant number %.3g (edges %.3g .. %.3g mm): %ld steps against %ld unlimited; dt max|u| / h_max at most "
+              "%.4g; %ld steps at the limit\n",
+              courant, 1e3 * h_min, 1e3 * h_max, limited.summary["steps"].get<long>(), free.summary["steps"].get<long>(),
+              *std::max_element(on_h_max.begin(), on_h_max.end()), bound);
+  EXPECT_LE(*std::max_element(on_h_max.begin(), on_h_max.end()), courant * (1 + 1e-9));
+  EXPECT_GT(bound, 0);
+  EXPECT_GT(limited.summary["steps"].get<long>(), free.summary["steps"].get<long>());
+  // Restart at an output time: the limit reads the restored solution.
+  run_case(mesh, with(with(settings(0.015), adaptive_bdf2), {fmt::format("time/courant number={:.17g}", courant)}),
+           folder + "/first", flat_disc_valve());
+  const auto second = run_case(mesh, limited_settings, folder + "/second", flat_disc_valve(), "", folder + "/first");
+  EXPECT_EQ(second.summary["steps"].get<long>(), limited.summary["steps"].get<long>());
+  double scale = 0, diff = 0;
+  for (size_t i = 0; i < limited.solution.size(); ++i) {
+    scale = std::max(scale, std::abs(limited.solution[i]));
+    diff = std::max(diff, std::abs(second.solution[i] - limited.solution[i]));
+  }
+  std::printf("restart at t = 0.015 s with the limit: max |restarted - whole| / max |whole| = %.3g\n", diff / scale);
+  EXPECT_LE(diff / scale, 1e-13);
 }

@@ -10,7 +10,8 @@
 #     adaptive BDF1 and BDF2 (the default tolerance, dt max 1 ms), and BDF2 at dt max
 #     0.8 ms and at the default 0.7 ms; Full FSI also BDF2 at 0.5 ms (fixed, and adaptive
 #     capped there), adaptive capped at 0.6 ms, and at 0.7 ms with 60 steps per valve
-#     motion;
+#     motion; and the Full FSI preset (solver/fsi/presets/adaptive-full-fsi.prm: BDF2, dt max
+#     1.5 ms, Courant number 1) with BDF2 and with BDF1;
 #   a full beat (0-0.8 s, prescribed valve): fixed BDF1 at 5e-4 s against adaptive BDF2
 #     (dt max 1, 0.8 and 0.7 ms),
 #     for TAWSS and OSI (pulmo-post), and fixed BDF1 at 2.5e-4 s, the 5e-4 s reference's own
@@ -26,7 +27,8 @@
 # "instantaneous full-fsi"), ADAPTIVE_WINDOW="t0 t1" (default the fsi stage's),
 # ADAPTIVE_PRM_RES (the parameter files' resolution; default RES: e.g. thesis parameters on
 # the demo mesh for a quick look), ADAPTIVE_REUSE=1 (keep the runs that have their
-# summary.json and post.json: only the missing ones run). A part not run here (its fixed run
+# summary.json and post.json: only the missing ones run), ADAPTIVE_HELD_OUT=1 (Full FSI: the
+# fixed run and the preset's runs only, for a case the preset was not chosen on). A part not run here (its fixed run
 # absent from WORK) is kept from tests/validation/report.json's previous result, marked kept.
 set -euo pipefail
 build=$(cd "$1" && pwd) case=$2 res=${3:-thesis}
@@ -81,6 +83,15 @@ for part in ${ADAPTIVE_PARTS:-systole beat}; do
       [ $valve = full-fsi ] && floor=(--set "time/dt min=$(grep -A3 'subsection time' "${systole_prm[1]}" |
         sed -n 's/.*time step *= *//p')")
       run "systole-$valve-fixed" systole_prm "${window[@]}" --set valve/motion=$valve
+      if [ $valve = full-fsi ]; then
+        # The Full FSI preset (solver/fsi/presets/adaptive-full-fsi.prm: BDF2, the Courant
+        # limit 1, dt max 1.5 ms), and its limits with BDF1; a held-out case stops there.
+        run "systole-$valve-adaptive-preset" systole_prm "${window[@]}" --set valve/motion=$valve \
+          --prm "$src/solver/fsi/presets/adaptive-full-fsi.prm" "${tol[@]}"
+        run "systole-$valve-adaptive-preset-bdf1" systole_prm "${window[@]}" --set valve/motion=$valve \
+          --prm "$src/solver/fsi/presets/adaptive-full-fsi.prm" "${tol[@]}" --set time/scheme=bdf1
+        [ -n "${ADAPTIVE_HELD_OUT:-}" ] && continue
+      fi
       # The runs that decide the default cap first (a shortened session still has them):
       # Full FSI adaptive BDF2 capped at 0.5 and 0.6 ms (what the peaks need), then both
       # valves at 0.7 ms, the default cap (0.8 ms left the beat's OSI 0.021 from the fixed
@@ -129,4 +140,7 @@ for part in ${ADAPTIVE_PARTS:-systole beat}; do
     run beat-fixed-2.5e-4 beat_prm --set "time/time step=2.5e-4" --set "stabilisation/tau time step=1e-4"
   fi
 done
-/usr/bin/python3 "$src/tests/validation/fsi/adaptive_steps.py" "$work" "$src/tests/validation/report.json"
+# A held-out case keeps nothing from the report (its parts are patient-a's).
+previous="$src/tests/validation/report.json"
+[ -n "${ADAPTIVE_HELD_OUT:-}" ] && previous=""
+/usr/bin/python3 "$src/tests/validation/fsi/adaptive_steps.py" "$work" $previous
