@@ -51,22 +51,22 @@ StepControl step_control(const Parameters& prm) {
   return c;
 }
 
-// Per owned node, the shortest edge of the local cells that share it [m] (a node whose
-// cells lie on another rank keeps that rank's view: the limit is a bound, not a value
-// the solution depends on beyond the steps it chooses).
-std::vector<double> shortest_edges(const mesh::LocalMesh& local) {
+// Per owned node, the shortest edge of every cell of the whole mesh that shares it [m]:
+// the same on any number of ranks, so the steps the limit chooses do not depend on them.
+std::vector<double> shortest_edges(const mesh::HexMesh& mesh, const mesh::LocalMesh& local) {
   static constexpr int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
                                        {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
-  std::vector<double> h(local.n_local(), std::numeric_limits<double>::infinity());
-  for (const auto& cell : local.cells)
+  std::vector<double> h(mesh.points.size(), std::numeric_limits<double>::infinity());
+  for (const auto& hex : mesh.hexes)
     for (const auto& e : edges) {
-      const LocalIndex a = cell[e[0]], b = cell[e[1]];
-      const double length = (local.points[a] - local.points[b]).norm();
+      const GlobalIndex a = hex[e[0]], b = hex[e[1]];
+      const double length = (mesh.points[a] - mesh.points[b]).norm();
       h[a] = std::min(h[a], length);
       h[b] = std::min(h[b], length);
     }
-  h.resize(local.n_owned);
-  return h;
+  std::vector<double> owned(local.n_owned);
+  for (LocalIndex l = 0; l < local.n_owned; ++l) owned[l] = h[local.input_id[l]];
+  return owned;
 }
 
 }  // namespace
@@ -98,7 +98,7 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   // 2. Partition and local view, dofs.
   const auto part = mesh::partition_cells(comm, mesh_);
   local_ = mesh::distribute(comm, mesh_, part);
-  if (prm.get_real("time/courant number") > 0) node_edge_ = shortest_edges(local_);
+  if (prm.get_real("time/courant number") > 0) node_edge_ = shortest_edges(mesh_, local_);
   dofs_ = std::make_unique<dofs::DofMap>(comm, local_);
   // 3. Valve.
   motion_ = std::make_unique<riis::ValveMotion>(prm);

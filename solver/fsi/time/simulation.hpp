@@ -109,7 +109,8 @@ class Simulation {
     int order = 1;
   };
   StepChoice choose_step(long n, double t_prev) const;
-  // The valve's and the boundary data's cap on the step from t (infinite when none).
+  // The valve's, the flow's (Courant) and the boundary data's cap on the step from t
+  // (infinite when none).
   double step_limit(double t) const;
   // The Courant limit 'time/courant number' / max_i |u_i| / h_i over the owned nodes of the
   // last accepted solution (x_), h_i the shortest edge at node i (infinite when off or at
@@ -237,7 +238,7 @@ class Simulation {
   double initial_curvature_ = 0;  // H0 [1/m], resolved once (auto: from the valve)
   long step_ = 0, n_steps_ = 0, outputs_written_ = 0;
   int upstream_tag_ = -1;
-  std::vector<double> node_edge_;  // owned nodes: the shortest edge of their local cells [m] (courant_limit)
+  std::vector<double> node_edge_;  // owned nodes: the shortest edge of their cells [m] (courant_limit)
   bool restarted_ = false;
   struct PreconditionerAge {
     bool force = true;  // first step of the segment, or a checkpoint was just written

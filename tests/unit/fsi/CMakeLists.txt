@@ -57,3 +57,4 @@ pulmo_add_test(NAME unit.fsi.circulation_coupling SOURCES circulation_coupling_t
 pulmo_add_test(NAME unit.fsi.time_stepper SOURCES time_stepper_test.cpp LIBS pulmo_fsi LABELS unit TIMEOUT 60)
 # Adaptive steps and BDF2 in the time loop: landing, accuracy against fine fixed steps, exact restart.
 pulmo_add_test(NAME unit.fsi.time_stepping SOURCES time_stepping_test.cpp LIBS pulmo_fsi_testsupport pulmo_fsi_petsc_main LABELS unit TIMEOUT 300)
+target_compile_definitions(unit.fsi.time_stepping PRIVATE PULMO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

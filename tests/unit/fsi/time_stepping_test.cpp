@@ -19,6 +19,7 @@
 
 #include <fmt/format.h>
 
+#include "solver/fsi/fsi_parameters.hpp"
 #include "support/disc_valve.hpp"
 #include "support/pipe_mesh.hpp"
 #include "support/run_case.hpp"
@@ -199,4 +200,19 @@ TEST(TimeStepping, TheCourantLimitBoundsEveryStepAndRestartsExactly) {
   }
   std::printf("restart at t = 0.015 s with the limit: max |restarted - whole| / max |whole| = %.3g\n", diff / scale);
   EXPECT_LE(diff / scale, 1e-13);
+}
+
+TEST(TimeStepping, TheFullFsiPresetReadsAsItsValidationRanIt) {
+  // presets/adaptive-full-fsi.prm, read after the thesis parameters as adaptive_steps.sh
+  // passes it: every key exists (a typo is an InputError), BDF2 with the Courant limit, and
+  // steps no shorter than the thesis's fixed one (the implicit coupling's floor).
+  pulmo::Parameters prm;
+  declare_fsi_parameters(prm);
+  prm.read_file(std::string(PULMO_SOURCE_DIR) + "/data/defaults/fsi.thesis.prm");
+  prm.read_file(std::string(PULMO_SOURCE_DIR) + "/solver/fsi/presets/adaptive-full-fsi.prm");
+  EXPECT_TRUE(prm.get_bool("time/adaptive"));
+  EXPECT_EQ(prm.get_text("time/scheme"), "bdf2");
+  EXPECT_EQ(prm.get_real("time/courant number"), 1.0);
+  EXPECT_EQ(prm.get_real("time/dt min"), prm.get_real("time/time step"));
+  EXPECT_LE(prm.get_real("time/time step"), prm.get_real("time/dt max"));
 }
