@@ -11,7 +11,7 @@
 #                    about 50 min: its 0.1 ms run 27 min, the adaptive steps against the fixed
 #                    step on patient-a at thesis resolution about 2.5 hours, its Full FSI part
 #                    80 min with two 0.1 ms runs of 16-18 min, and the Full FSI preset held out
-#                    on patient-b 18 min, its 0.1 ms run 11 min)
+#                    on patient-b 15 min, its 0.1 ms run 11 min)
 #   make bench       benchmarks, report in tests/bench/report.md
 #   make demo        the whole pipeline on the synthetic patient-a, demo resolution
 #   make golden-update STAGE=surface CASE=tube   the only writer of golden expected files

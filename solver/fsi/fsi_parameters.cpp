@@ -34,7 +34,8 @@ void declare_fsi_parameters(Parameters& prm) {
             1e-9, 10.0)
       .real("time/courant number", 0.0, "",
             "adaptive: the largest Courant number max |u| dt / h of a step, from the last step's velocity at each "
-            "node and the shortest edge there; 0: no such limit",
+            "node and the shortest edge there; 0: no such limit (presets/adaptive-full-fsi.prm sets 1: the open "
+            "valve's jet, which the error estimate's root mean square does not see)",
             0.0)
       .real("time/tolerance", 2e-3, "",
             "adaptive: the velocity's local error per step (root mean square over the nodes), relative to the step's "

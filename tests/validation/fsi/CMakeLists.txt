@@ -59,7 +59,7 @@ set_tests_properties(validation.fsi.adaptive_steps.patient-a.thesis PROPERTIES S
 # The Full FSI preset (solver/fsi/presets/adaptive-full-fsi.prm, chosen on patient-a) on a
 # case it was not chosen on: patient-b at thesis resolution, the fixed 0.1 ms systole against
 # the preset with BDF2 and BDF1 (needs make patient CASE=data/cases/patient-b RES=thesis's
-# inputs; about 25 minutes on 2 cores).
+# inputs; about 15 minutes on 2 cores, its 0.1 ms run 11).
 pulmo_add_script_test(NAME validation.fsi.adaptive_steps.patient-b.thesis
   COMMAND env ADAPTIVE_HELD_OUT=1 ADAPTIVE_PARTS=systole ADAPTIVE_VALVES=full-fsi
           bash ${CMAKE_CURRENT_SOURCE_DIR}/adaptive_steps.sh ${CMAKE_BINARY_DIR} patient-b thesis

@@ -28,8 +28,9 @@
 # ADAPTIVE_PRM_RES (the parameter files' resolution; default RES: e.g. thesis parameters on
 # the demo mesh for a quick look), ADAPTIVE_REUSE=1 (keep the runs that have their
 # summary.json and post.json: only the missing ones run), ADAPTIVE_HELD_OUT=1 (Full FSI: the
-# fixed run and the preset's runs only, for a case the preset was not chosen on). A part not run here (its fixed run
-# absent from WORK) is kept from tests/validation/report.json's previous result, marked kept.
+# fixed run and the preset's runs only, for a case the preset was not chosen on; nothing kept
+# from the report). A part not run here (its fixed run absent from WORK) is kept from
+# tests/validation/report.json's previous result, marked kept.
 set -euo pipefail
 build=$(cd "$1" && pwd) case=$2 res=${3:-thesis}
 src=$(cd "$(dirname "$0")/../../.." && pwd)
