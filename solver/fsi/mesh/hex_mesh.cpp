@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <unordered_map>
 
 #include <fmt/format.h>
@@ -184,6 +185,21 @@ HexMesh read_hex_mesh(const std::string& path) {
                                          path, others));
   check_and_orient(mesh);
   return mesh;
+}
+
+std::vector<double> shortest_edge_at_nodes(const HexMesh& mesh) {
+  // The 12 edges of a VTK_HEXAHEDRON: the bottom and top quads, then the four uprights.
+  static constexpr int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
+                                       {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  std::vector<double> h(mesh.points.size(), std::numeric_limits<double>::infinity());
+  for (const auto& hex : mesh.hexes)
+    for (const auto& e : edges) {
+      const GlobalIndex a = hex[e[0]], b = hex[e[1]];
+      const double length = (mesh.points[a] - mesh.points[b]).norm();
+      h[a] = std::min(h[a], length);
+      h[b] = std::min(h[b], length);
+    }
+  return h;
 }
 
 }  // namespace pulmo::fsi::mesh

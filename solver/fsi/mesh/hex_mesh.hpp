@@ -56,4 +56,8 @@ NodeCells node_to_cells(const HexMesh& mesh);
 // Axis-aligned bounding box: xmin, xmax, ymin, ymax, zmin, zmax [m].
 std::array<double, 6> bounding_box(const HexMesh& mesh);
 
+// Per node, the shortest edge of the hexahedra that share it [m] (infinite for a node of
+// no hexahedron).
+std::vector<double> shortest_edge_at_nodes(const HexMesh& mesh);
+
 }  // namespace pulmo::fsi::mesh

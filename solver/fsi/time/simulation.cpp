@@ -44,29 +44,12 @@ StepControl step_control(const Parameters& prm) {
   c.dt_max = prm.get_real("time/dt max");
   c.tolerance = prm.get_real("time/tolerance");
   c.absolute_tolerance = prm.get_real("time/absolute tolerance");
+  c.courant_number = prm.get_real("time/courant number");
   require_input(!c.adaptive || (c.dt_min <= c.dt && c.dt <= c.dt_max),
                 fmt::format("parameters 'time/dt min' = {} s, 'time/time step' = {} s (the first step) and 'time/dt "
                             "max' = {} s: time/adaptive needs dt min <= time step <= dt max",
                             c.dt_min, c.dt, c.dt_max));
   return c;
-}
-
-// Per owned node, the shortest edge of every cell of the whole mesh that shares it [m]:
-// the same on any number of ranks, so the steps the limit chooses do not depend on them.
-std::vector<double> shortest_edges(const mesh::HexMesh& mesh, const mesh::LocalMesh& local) {
-  static constexpr int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
-                                       {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
-  std::vector<double> h(mesh.points.size(), std::numeric_limits<double>::infinity());
-  for (const auto& hex : mesh.hexes)
-    for (const auto& e : edges) {
-      const GlobalIndex a = hex[e[0]], b = hex[e[1]];
-      const double length = (mesh.points[a] - mesh.points[b]).norm();
-      h[a] = std::min(h[a], length);
-      h[b] = std::min(h[b], length);
-    }
-  std::vector<double> owned(local.n_owned);
-  for (LocalIndex l = 0; l < local.n_owned; ++l) owned[l] = h[local.input_id[l]];
-  return owned;
 }
 
 }  // namespace
@@ -98,7 +81,12 @@ Simulation::Simulation(MPI_Comm comm, const Parameters& prm, SimulationInputs in
   // 2. Partition and local view, dofs.
   const auto part = mesh::partition_cells(comm, mesh_);
   local_ = mesh::distribute(comm, mesh_, part);
-  if (prm.get_real("time/courant number") > 0) node_edge_ = shortest_edges(mesh_, local_);
+  if (stepper_->control().courant_number > 0) {
+    // From the whole mesh: the same on any number of ranks, and so the steps it chooses.
+    const auto h = mesh::shortest_edge_at_nodes(mesh_);
+    node_edge_.resize(local_.n_owned);
+    for (LocalIndex l = 0; l < local_.n_owned; ++l) node_edge_[l] = h[local_.input_id[l]];
+  }
   dofs_ = std::make_unique<dofs::DofMap>(comm, local_);
   // 3. Valve.
   motion_ = std::make_unique<riis::ValveMotion>(prm);
@@ -940,7 +928,7 @@ double Simulation::step_limit(double t) const {
 }
 
 double Simulation::courant_limit() const {
-  const double courant = prm_.get_real("time/courant number");
+  const double courant = stepper_->control().courant_number;
   if (courant <= 0) return std::numeric_limits<double>::infinity();
   const PetscScalar* x = nullptr;
   PULMO_PETSC(VecGetArrayRead(x_, &x));

@@ -45,6 +45,7 @@ struct StepControl {
   double dt_min = 2e-5, dt_max = 8e-4;
   double tolerance = 1e-3;         // relative to the largest |u| of the step
   double absolute_tolerance = 1e-4;  // [m/s]
+  double courant_number = 0;       // max |u| dt / h of a step (0: no limit; applied by the solver)
   double max_growth = 2, safety = 0.9;
 };
 

@@ -177,11 +177,7 @@ TEST(FsiImplicitCoupling, TheInitialGuessesSaveIterationsAndRestartExactly) {
   ASSERT_LT(at, t.size());
   EXPECT_GT(c[at], 0.0);
   EXPECT_LT(c[at], 1.0) << "the valve does not move at the restart";
-  double scale = 0, diff = 0;
-  for (size_t i = 0; i < guessed.solution.size(); ++i) {
-    scale = std::max(scale, std::abs(guessed.solution[i]));
-    diff = std::max(diff, std::abs(second.solution[i] - guessed.solution[i]));
-  }
-  std::printf("restart at t = 0.01 s (c = %.4f): max |restarted - whole| / max |whole| = %.3g\n", c[at], diff / scale);
-  EXPECT_LE(diff / scale, 1e-13);
+  const double diff = max_relative_difference(second.solution, guessed.solution);
+  std::printf("restart at t = 0.01 s (c = %.4f): max |restarted - whole| / max |whole| = %.3g\n", c[at], diff);
+  EXPECT_LE(diff, 1e-13);
 }

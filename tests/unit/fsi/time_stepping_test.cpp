@@ -14,7 +14,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <numeric>
 
 #include <fmt/format.h>
@@ -107,14 +106,10 @@ TEST(TimeStepping, AdaptiveBdf2RestartsExactly) {
   run_case(mesh, with(settings(0.015), adaptive_bdf2), folder + "/first", flat_disc_valve());
   const auto second = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/second", flat_disc_valve(), "", folder + "/first");
   EXPECT_EQ(second.summary["steps"].get<long>(), whole.summary["steps"].get<long>());
-  double scale = 0, diff = 0;
-  for (size_t i = 0; i < whole.solution.size(); ++i) {
-    scale = std::max(scale, std::abs(whole.solution[i]));
-    diff = std::max(diff, std::abs(second.solution[i] - whole.solution[i]));
-  }
+  const double diff = max_relative_difference(second.solution, whole.solution);
   std::printf("restart at t = 0.015 s: %ld steps in all, max |restarted - whole| / max |whole| = %.3g\n",
-              second.summary["steps"].get<long>(), diff / scale);
-  EXPECT_LE(diff / scale, 1e-13);
+              second.summary["steps"].get<long>(), diff);
+  EXPECT_LE(diff, 1e-13);
 }
 
 
@@ -141,18 +136,11 @@ TEST(TimeStepping, AnUnconvergedSolveIsARejectedStep) {
 
 namespace {
 
-// The pipe's shortest and longest cell edge [m].
+// The smallest and largest over the pipe's nodes of the shortest edge at a node [m].
 std::pair<double, double> edge_range(const mesh::HexMesh& mesh) {
-  static constexpr int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
-                                       {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
-  double shortest = std::numeric_limits<double>::infinity(), longest = 0;
-  for (const auto& hex : mesh.hexes)
-    for (const auto& e : edges) {
-      const double h = (mesh.points[hex[e[0]]] - mesh.points[hex[e[1]]]).norm();
-      shortest = std::min(shortest, h);
-      longest = std::max(longest, h);
-    }
-  return {shortest, longest};
+  const auto h = mesh::shortest_edge_at_nodes(mesh);
+  const auto [lo, hi] = std::minmax_element(h.begin(), h.end());
+  return {*lo, *hi};
 }
 
 // Per step n >= 2: dt_n max|u^{n-1}| / h, the Courant number of step n on edges of length h
@@ -169,7 +157,7 @@ std::vector<double> courant_numbers(const std::string& folder, double h) {
 TEST(TimeStepping, TheCourantLimitBoundsEveryStepAndRestartsExactly) {
   // 'time/courant number' C caps dt_n at C / max_i |u_i| / h_i (u of step n-1, h_i the
   // shortest edge at node i), so every step has dt_n max|u| / h_max <= C, and a step the
-  // limit set has dt_n max|u| / h_min >= C. C: half the largest Courant number (on h_max)
+  // limit set has dt_n max|u| / h_min >= C (h_min, h_max: the extremes of h_i). C: half the largest Courant number (on h_max)
   // that the unlimited run reaches, so that the limit binds.
   const auto mesh = make_pipe(valve_test_pipe());
   const auto [h_min, h_max] = edge_range(mesh);
@@ -177,7 +165,8 @@ TEST(TimeStepping, TheCourantLimitBoundsEveryStepAndRestartsExactly) {
   const auto free = run_case(mesh, with(settings(t_end), adaptive_bdf2), folder + "/free", flat_disc_valve());
   const auto free_c = courant_numbers(folder + "/free", h_max);
   const double courant = 0.5 * *std::max_element(free_c.begin(), free_c.end());
-  const auto limited_settings = with(with(settings(t_end), adaptive_bdf2), {fmt::format("time/courant number={:.17g}", courant)});
+  const std::string limit = fmt::format("time/courant number={:.17g}", courant);
+  const auto limited_settings = with(with(settings(t_end), adaptive_bdf2), {limit});
   const auto limited = run_case(mesh, limited_settings, folder + "/limited", flat_disc_valve());
   const auto on_h_max = courant_numbers(folder + "/limited", h_max), on_h_min = courant_numbers(folder + "/limited", h_min);
   const long bound = std::count_if(on_h_min.begin(), on_h_min.end(), [&](double c) { return c >= courant * (1 - 1e-9); });
@@ -189,17 +178,12 @@ TEST(TimeStepping, TheCourantLimitBoundsEveryStepAndRestartsExactly) {
   EXPECT_GT(bound, 0);
   EXPECT_GT(limited.summary["steps"].get<long>(), free.summary["steps"].get<long>());
   // Restart at an output time: the limit reads the restored solution.
-  run_case(mesh, with(with(settings(0.015), adaptive_bdf2), {fmt::format("time/courant number={:.17g}", courant)}),
-           folder + "/first", flat_disc_valve());
+  run_case(mesh, with(with(settings(0.015), adaptive_bdf2), {limit}), folder + "/first", flat_disc_valve());
   const auto second = run_case(mesh, limited_settings, folder + "/second", flat_disc_valve(), "", folder + "/first");
   EXPECT_EQ(second.summary["steps"].get<long>(), limited.summary["steps"].get<long>());
-  double scale = 0, diff = 0;
-  for (size_t i = 0; i < limited.solution.size(); ++i) {
-    scale = std::max(scale, std::abs(limited.solution[i]));
-    diff = std::max(diff, std::abs(second.solution[i] - limited.solution[i]));
-  }
-  std::printf("restart at t = 0.015 s with the limit: max |restarted - whole| / max |whole| = %.3g\n", diff / scale);
-  EXPECT_LE(diff / scale, 1e-13);
+  const double diff = max_relative_difference(second.solution, limited.solution);
+  std::printf("restart at t = 0.015 s with the limit: max |restarted - whole| / max |whole| = %.3g\n", diff);
+  EXPECT_LE(diff, 1e-13);
 }
 
 TEST(TimeStepping, TheFullFsiPresetReadsAsItsValidationRanIt) {

@@ -2,6 +2,8 @@
 
 #include <petscsys.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -42,6 +44,15 @@ std::vector<double> monitor_column(const std::string& folder, const std::string&
       if (k == index) v.push_back(std::stod(cell));
   }
   return v;
+}
+
+double max_relative_difference(const std::vector<double>& a, const std::vector<double>& reference) {
+  double scale = 0, diff = 0;
+  for (size_t i = 0; i < reference.size(); ++i) {
+    scale = std::max(scale, std::abs(reference[i]));
+    diff = std::max(diff, std::abs(a.at(i) - reference[i]));
+  }
+  return diff / scale;
 }
 
 CaseResult run_case(mesh::HexMesh mesh, const std::vector<std::string>& settings, const std::string& output,

@@ -26,4 +26,7 @@ std::string scratch_folder(const std::string& name);  // under the build tree, e
 // Column `name` of FOLDER/monitor.csv (runtime_error when it has none).
 std::vector<double> monitor_column(const std::string& folder, const std::string& name);
 
+// max_i |a_i - reference_i| / max_i |reference_i| (the restart tests' measure; same sizes).
+double max_relative_difference(const std::vector<double>& a, const std::vector<double>& reference);
+
 }  // namespace pulmo::fsi::testing
